@@ -1,0 +1,112 @@
+"""The CLI's `--help` texts and `--json` outputs equal the ones recorded before the CLI moved into `tpjb_rig.cli`.
+
+The golden file was written by the pre-restructuring code (main at a7eb9a0) with
+`TPJB_RIG_WRITE_CLI_GOLDEN=1 pytest tests/test_cli_unchanged.py`; it is data from another version of the code,
+not from the code under test.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "data" / "cli_golden.json"
+WRITE = os.environ.get("TPJB_RIG_WRITE_CLI_GOLDEN") == "1"
+
+HELP = [["--help"], ["modes", "--help"], ["bearing", "--help"], ["simulate", "--help"], ["run", "--help"],
+        ["view", "--help"], ["score", "--help"], ["sweep", "--help"], ["sweep", "speed", "--help"],
+        ["sweep", "unbalance", "--help"], ["figures", "--help"]]
+JSON = [["modes", "--support-stiffness", "1e8", "--json"],
+        ["modes", "--speed", "10000", "--json"],
+        ["bearing", "--speed", "2000", "--isoviscous", "--json"],
+        ["bearing", "--speed", "10000", "--json"],
+        ["bearing", "--config", "config/someya_4pad_lbp.yaml", "--speed", "3000", "--load", "2000", "--json"],
+        ["simulate", "--speed", "8000", "--unbalance", "0.0346", "--revolutions", "8", "--transient-revolutions",
+         "4", "--sample-rate", "4000", "--isoviscous", "--out", "{tmp}/sim.npz", "--json"],
+        ["score", "{tmp}/run.mcap", "--window", "2048", "--hop", "1024", "--json"]]
+ERRORS = [["bearing", "--speed", "3000", "--set", "bearing.preload=1.5"],
+          ["modes", "--support-stiffness", "-1"],
+          ["simulate", "--speed", "-5", "--unbalance", "0", "--revolutions", "2", "--out", "{tmp}/x.npz"]]
+
+
+def _run(args, tmp):
+    argv = [a.replace("{tmp}", str(tmp)) for a in args]
+    r = subprocess.run([sys.executable, "-m", "tpjb_rig.cli", *argv], cwd=ROOT, capture_output=True, text=True,
+                       timeout=600)
+    return r.returncode, r.stdout.replace(str(tmp), "{tmp}"), r.stderr.replace(str(tmp), "{tmp}")
+
+
+def _close(a, b, path="") -> list[str]:
+    """Differences between two JSON values; floats within 1e-9 relative (the model may reorder sums)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if a.keys() != b.keys():
+            return [f"{path}: keys {sorted(a)} != {sorted(b)}"]
+        return [d for k in a for d in _close(a[k], b[k], f"{path}.{k}")]
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: length {len(a)} != {len(b)}"]
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in _close(x, y, f"{path}[{i}]")]
+    if isinstance(a, float) and isinstance(b, (int, float)) and not isinstance(b, bool):
+        ok = math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12) or (math.isnan(a) and math.isnan(b))
+        return [] if ok else [f"{path}: {a!r} != {b!r}"]
+    return [] if a == b else [f"{path}: {a!r} != {b!r}"]
+
+
+@pytest.fixture(scope="module")
+def golden():
+    if WRITE:
+        return {}
+    return json.loads(GOLDEN.read_text())
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _write_golden(golden):
+    yield
+    if WRITE:
+        GOLDEN.parent.mkdir(parents=True, exist_ok=True)
+        GOLDEN.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+
+
+def _mcap(tmp):
+    from tests.test_rub import synthetic_run, write_mcap
+    t, t_m, rev, cols, t_on = synthetic_run()
+    write_mcap(tmp / "run.mcap", t, cols, t_m, rev, t_on)
+
+
+@pytest.mark.parametrize("args", HELP, ids=lambda a: " ".join(a))
+def test_help_text_is_unchanged(args, golden, tmp_path):
+    code, out, err = _run(args, tmp_path)
+    key = "help " + " ".join(args)
+    if WRITE:
+        golden[key] = {"code": code, "stdout": out}
+        return
+    assert code == golden[key]["code"]
+    assert out == golden[key]["stdout"]
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("args", JSON, ids=lambda a: " ".join(a[:3]))
+def test_json_output_is_unchanged(args, golden, tmp_path):
+    if args[0] == "score":
+        _mcap(tmp_path)
+    code, out, err = _run(args, tmp_path)
+    assert code == 0, err
+    key = "json " + " ".join(args)
+    if WRITE:
+        golden[key] = json.loads(out)
+        return
+    assert _close(json.loads(out), golden[key]) == []
+
+
+@pytest.mark.parametrize("args", ERRORS, ids=lambda a: " ".join(a[:3]))
+def test_error_lines_are_unchanged(args, golden, tmp_path):
+    code, out, err = _run(args, tmp_path)
+    key = "error " + " ".join(args)
+    if WRITE:
+        golden[key] = {"code": code, "stderr": err}
+        return
+    assert (code, err) == (golden[key]["code"], golden[key]["stderr"])
