@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tpjb_rig.record import rerun_log
+from tpjb_rig.record import rerun_log, rerun_viewer
 
 from .test_rerun import log_synthetic
 
@@ -149,7 +149,7 @@ def screenshot_viewer(url: str, profile_dir: Path, rendered) -> np.ndarray:
         with contextlib.suppress(RuntimeError):   # the browser may exit before it replies
             cdp.call("Browser.close", timeout=10)
     finally:
-        rerun_log.stop_process(cdp.proc)
+        rerun_viewer.stop_process(cdp.proc)
     return img
 
 
@@ -176,15 +176,15 @@ def tinted_pixels(img: np.ndarray, box: tuple[float, float, float, float], rgb, 
 def served_viewer(tmp_path_factory):
     """rerun --serve-web on 127.0.0.1 with the synthetic rig run streamed into it; yields the viewer URL."""
     grpc_port, web_port = free_port(), free_port()
-    rec, used, proc, desc = rerun_log.open_sinks("web", grpc_port=grpc_port, web_port=web_port)
+    rec, used, proc, desc = rerun_viewer.open_sinks("web", grpc_port=grpc_port, web_port=web_port)
     try:
         assert used == "web"
         log_synthetic(rec)
         rec.flush()
-        yield rerun_log.web_viewer_url(grpc_port, web_port), proc
+        yield rerun_viewer.web_viewer_url(grpc_port, web_port), proc
     finally:
         rec.disconnect()
-        rerun_log.stop_process(proc)
+        rerun_viewer.stop_process(proc)
 
 
 def test_web_viewer_binds_only_to_loopback(served_viewer):

@@ -61,6 +61,7 @@ def coloured_fraction(png: Path) -> float:
     return float(np.mean(img.max(axis=2) - img.min(axis=2) > 0.25))
 
 
+@pytest.mark.slow  # ~20 s: two small sweeps, then every figure
 def test_every_section3_figure_is_a_png_with_plotted_colour_and_its_data_file(stores):
     for sub, names in (("speed", SPEED_FIGS), ("unbalance", UNBALANCE_FIGS)):
         for name in names:

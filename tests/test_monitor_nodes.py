@@ -13,16 +13,9 @@ CB = 98e-6
 
 
 @pytest.fixture
-def ctx():
-    import rclpy
-    from rclpy.context import Context
-
-    from .ros_support import next_domain_id
-
-    c = Context()
-    rclpy.init(context=c, domain_id=next_domain_id())
-    yield c
-    c.try_shutdown()
+def ctx(ros_context):
+    """This file's name for the shared private ROS context (tests/conftest.py)."""
+    return ros_context
 
 
 def motion(t, kind):
@@ -114,9 +107,9 @@ def subscribed_topics(node):
 def test_fft_monitor_publishes_keyphasor_referenced_vectors_and_full_spectrum(ctx):
     from rclpy.parameter import Parameter
 
-    from tpjb_rig.nodes.fft_monitor import FftMonitor
+    from tpjb_rig.nodes.fft_monitor import FftMonitorNode
 
-    node = FftMonitor(context=ctx, parameter_overrides=[Parameter("n_fft", value=2048),
+    node = FftMonitorNode(context=ctx, parameter_overrides=[Parameter("n_fft", value=2048),
                                                         Parameter("overlap", value=0.5)])
     rig = Rig(ctx, node)
     try:
@@ -144,15 +137,15 @@ def test_fft_monitor_publishes_keyphasor_referenced_vectors_and_full_spectrum(ct
 def test_fft_monitor_rejects_out_of_range_parameters_with_a_reason(ctx):
     from rclpy.parameter import Parameter
 
-    from tpjb_rig.nodes.fft_monitor import FftMonitor
+    from tpjb_rig.nodes.fft_monitor import FftMonitorNode
 
-    node = FftMonitor(context=ctx)
+    node = FftMonitorNode(context=ctx)
     try:
         res = node.set_parameters([Parameter("window", value="kaiser")])[0]
         assert not res.successful and "window" in res.reason
         assert not node.set_parameters([Parameter("n_fft", value=10)])[0].successful
         assert not node.set_parameters([Parameter("channels", value="journal_l,bogus")])[0].successful
-        assert node.set_parameters([Parameter("n_fft", value=1024)])[0].successful and node.monitor.n_fft == 1024
+        assert node.set_parameters([Parameter("n_fft", value=1024)])[0].successful and node.stream.n_fft == 1024
     finally:
         node.destroy_node()
 
@@ -160,9 +153,9 @@ def test_fft_monitor_rejects_out_of_range_parameters_with_a_reason(ctx):
 def test_poincare_monitor_finds_period_2_at_the_exact_keyphasor_points(ctx):
     from rclpy.parameter import Parameter
 
-    from tpjb_rig.nodes.poincare_monitor import PoincareMonitor
+    from tpjb_rig.nodes.poincare_monitor import PoincareMonitorNode
 
-    node = PoincareMonitor(context=ctx, parameter_overrides=[Parameter("window", value=64),
+    node = PoincareMonitorNode(context=ctx, parameter_overrides=[Parameter("window", value=64),
                                                              Parameter("publish_every", value=16),
                                                              Parameter("min_points", value=36)])
     rig = Rig(ctx, node)
@@ -186,9 +179,9 @@ def test_rub_detector_stays_ok_on_clean_motion_and_alarms_on_a_truncated_orbit(c
     from diagnostic_msgs.msg import DiagnosticStatus
     from rclpy.parameter import Parameter
 
-    from tpjb_rig.nodes.rub_detector import RubDetector
+    from tpjb_rig.nodes.rub_detector import RubDetectorNode
 
-    node = RubDetector(context=ctx, parameter_overrides=[Parameter("window", value=2048),
+    node = RubDetectorNode(context=ctx, parameter_overrides=[Parameter("window", value=2048),
                                                          Parameter("hop", value=1024)])
     rig = Rig(ctx, node)
     try:

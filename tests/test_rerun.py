@@ -20,10 +20,11 @@ import rerun as rr
 from rerun.chunk import RrdReader
 
 from tpjb_rig import cli
-from tpjb_rig.record import rerun_log
+from tpjb_rig.errors import TpjbRigError
+from tpjb_rig.record import rerun_log, rerun_blueprint, rerun_viewer, rig_logger
 
 ROOT = Path(__file__).resolve().parents[1]
-RERUN = rerun_log.rerun_executable()
+RERUN = rerun_viewer.rerun_executable()
 TIMELINE_NAME = rerun_log.TIMELINE
 
 FS = 10_000.0          # Hz
@@ -131,9 +132,9 @@ def synthetic_messages(duration: float = DURATION):
     return [(topic, msg, int(round(t * 1e9))) for topic, msg, t in out]
 
 
-def log_synthetic(rec: rr.RecordingStream, **options) -> rerun_log.RigLogger:
+def log_synthetic(rec: rr.RecordingStream, **options) -> rig_logger.RigLogger:
     """Feed the synthetic run through the live code path (RigLogger handlers)."""
-    logger = rerun_log.RigLogger(rec, clearance=98e-6, **options)
+    logger = rig_logger.RigLogger(rec, clearance=98e-6, **options)
     handlers = logger.handlers()
     for topic, msg, _ in synthetic_messages():
         handlers[topic](msg)
@@ -141,8 +142,8 @@ def log_synthetic(rec: rr.RecordingStream, **options) -> rerun_log.RigLogger:
 
 
 def save_synthetic(path: Path) -> Path:
-    rec = rerun_log.new_recording("synthetic")
-    rec.save(str(path), default_blueprint=rerun_log.make_blueprint())
+    rec = rerun_viewer.new_recording("synthetic")
+    rec.save(str(path), default_blueprint=rerun_blueprint.make_blueprint())
     log_synthetic(rec, orbit_interval=0.0)  # an orbit after every block, so the last one ends at the last sample
     rec.flush()
     rec.disconnect()
@@ -440,7 +441,7 @@ def test_native_viewer_without_a_display_falls_back_to_rrd(tmp_path, monkeypatch
         monkeypatch.delenv(var, raising=False)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        rec, used, proc, _ = rerun_log.open_sinks("native", rrd_path=str(tmp_path / "x.rrd"))
+        rec, used, proc, _ = rerun_viewer.open_sinks("native", rrd_path=str(tmp_path / "x.rrd"))
     assert used == "rrd" and proc is None
     assert any("no display" in str(w.message) for w in caught)
     rec.log("/rub/score", rr.Scalars(0.5))
@@ -452,27 +453,27 @@ def test_native_viewer_without_a_display_falls_back_to_rrd(tmp_path, monkeypatch
 def test_auto_viewer_is_rrd_when_headless_and_none_logs_nothing(tmp_path, monkeypatch):
     for var in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"):
         monkeypatch.delenv(var, raising=False)
-    rec, used, proc, _ = rerun_log.open_sinks("auto", rrd_path=str(tmp_path / "a.rrd"))
+    rec, used, proc, _ = rerun_viewer.open_sinks("auto", rrd_path=str(tmp_path / "a.rrd"))
     assert used == "rrd" and proc is None
     rec.disconnect()
-    assert rerun_log.open_sinks("none")[:3] == (None, "none", None)
-    with pytest.raises(rerun_log.TpjbRigError, match="viewer"):
-        rerun_log.open_sinks("bogus", rrd_path=str(tmp_path / "b.rrd"))
+    assert rerun_viewer.open_sinks("none")[:3] == (None, "none", None)
+    with pytest.raises(TpjbRigError, match="viewer"):
+        rerun_viewer.open_sinks("bogus", rrd_path=str(tmp_path / "b.rrd"))
 
 
 def test_bad_logger_options_name_the_option():
-    rec = rerun_log.new_recording()
+    rec = rerun_viewer.new_recording()
     rec.memory_recording()
     with pytest.raises(ValueError, match="orbit_revolutions"):
-        rerun_log.RigLogger(rec, orbit_revolutions=0.0)
+        rig_logger.RigLogger(rec, orbit_revolutions=0.0)
     with pytest.raises(ValueError, match="cascade_rows"):
-        rerun_log.RigLogger(rec, cascade_rows=0)
+        rig_logger.RigLogger(rec, cascade_rows=0)
 
 
 def test_spectrum_of_an_unknown_channel_is_rejected():
-    rec = rerun_log.new_recording()
+    rec = rerun_viewer.new_recording()
     rec.memory_recording()
-    logger = rerun_log.RigLogger(rec)
+    logger = rig_logger.RigLogger(rec)
     msg = next(m for t, m, _ in synthetic_messages(0.1) if t == "/monitor/spectrum")
     with pytest.raises(ValueError, match="Spectrum.channel"):
         logger.spectrum(SimpleNamespace(**{**vars(msg), "channel": "bearing_x"}))
@@ -480,7 +481,7 @@ def test_spectrum_of_an_unknown_channel_is_rejected():
 
 def test_bearing_clearance_from_the_paper_config_is_98_um():
     # Table 1: D_b = 125.196 mm, D_j = 125 mm -> C_b = 98 um.
-    assert rerun_log.bearing_clearance(ROOT / "config" / "paper.yaml") == pytest.approx(98e-6, rel=1e-9)
+    assert rig_logger.bearing_clearance(ROOT / "config" / "paper.yaml") == pytest.approx(98e-6, rel=1e-9)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -518,19 +519,6 @@ def to_ros(msg, ns: SimpleNamespace):
     return msg
 
 
-@pytest.fixture
-def ros_context():
-    import rclpy
-    from rclpy.context import Context
-
-    from .ros_support import next_domain_id
-
-    c = Context()
-    rclpy.init(context=c, domain_id=next_domain_id())
-    yield c
-    c.try_shutdown()
-
-
 @pytest.mark.ros
 def test_bridge_node_logs_the_rig_topics_with_the_live_entities(ros_context, tmp_path, live_rrd):
     from rclpy.executors import SingleThreadedExecutor
@@ -538,12 +526,12 @@ def test_bridge_node_logs_the_rig_topics_with_the_live_entities(ros_context, tmp
     from rclpy.parameter import Parameter
 
     from tpjb_rig.nodes.common import TOPICS, msg_class
-    from tpjb_rig.nodes.rerun_bridge import RerunBridge
+    from tpjb_rig.nodes.rerun_bridge import RerunBridgeNode
 
     from .ros_support import spin_until
 
     rrd = tmp_path / "bridge.rrd"
-    bridge = RerunBridge(context=ros_context, parameter_overrides=[
+    bridge = RerunBridgeNode(context=ros_context, parameter_overrides=[
         Parameter("viewer", value="rrd"), Parameter("rrd_path", value=str(rrd)),
         Parameter("config", value=str(ROOT / "config" / "paper.yaml"))])
     node = Node("test_publisher", context=ros_context)

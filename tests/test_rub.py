@@ -194,7 +194,8 @@ def test_score_command_reports_precision_and_recall_against_recorded_truth(tmp_p
     res = rub.score_run(str(path), window=2048, hop=1024)
     assert res["source"].startswith("offline") and res["n"] > 10
     assert res["precision"] == 1.0 and res["recall"] >= 0.7
-    assert rub.cmd_score(SimpleNamespace(mcap=str(path), json=True, rerun=False, window=2048, hop=1024)) == 0
+    from tpjb_rig.cli.score import run_score
+    assert run_score(SimpleNamespace(mcap=str(path), json=True, rerun=False, window=2048, hop=1024)) == 0
     assert json.loads(capsys.readouterr().out)["tp"] == res["tp"]
 
 

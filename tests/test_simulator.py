@@ -22,11 +22,11 @@ def rig():
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
-    from tpjb_rig.nodes.simulator import RigSimulator
+    from tpjb_rig.nodes.simulator import SimulatorNode
 
     ctx = Context()
     rclpy.init(context=ctx, domain_id=next_domain_id())
-    sim = RigSimulator(context=ctx, parameter_overrides=[
+    sim = SimulatorNode(context=ctx, parameter_overrides=[
         Parameter("model", value="linear"), Parameter("real_time_factor", value=0.0),
         Parameter("wait_for_node", value="test_probe"), Parameter("speed_rpm", value=6000.0)])
     probe = rclpy.create_node("test_probe", context=ctx)

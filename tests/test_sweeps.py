@@ -125,6 +125,7 @@ def test_up_down_continuation_reports_the_analytic_duffing_bistable_region(tmp_p
 
 
 # ------------------------------------------------------------------------------------------ resume
+@pytest.mark.slow  # ~25 s: kills a client / a worker mid-sweep and resumes
 def test_resume_after_killed_client_finishes_without_recomputing_stored_points(tmp_path):
     out, log, ref = tmp_path / "store", tmp_path / "log", tmp_path / "ref"
     log.mkdir()
@@ -219,6 +220,7 @@ def test_localcluster_explicit_scheduler_and_in_process_give_bit_identical_store
     assert workers == {str(p) for p in explicit_cluster.worker_pids}  # both remote workers really took part
 
 
+@pytest.mark.slow  # ~25 s: kills a client / a worker mid-sweep and resumes
 def test_worker_killed_mid_sweep_loses_only_its_running_point(tmp_path, explicit_cluster):
     log = tmp_path / "log"
     log.mkdir()

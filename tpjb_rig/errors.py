@@ -34,3 +34,7 @@ class InterfaceMissing(TpjbRigError, ImportError):
 
 class RecordingError(TpjbRigError, ValueError):
     """A recording (MCAP) lacks a topic or field that the command needs; the message names it."""
+
+
+class ViewerError(TpjbRigError, RuntimeError):
+    """A rerun viewer or server could not be started or reached."""

@@ -268,17 +268,3 @@ def _write_csv(path: Path, header: list[str], rows) -> None:
         w.writerow(header)
         # repr of a Python float round-trips exactly: the CSV holds the plotted numbers bit for bit
         w.writerows([[repr(float(x)) if isinstance(x, (float, np.floating)) else x for x in row] for row in rows])
-
-
-def cmd_figures(args) -> int:
-    """`tpjb-rig figures DIR`: regenerate every figure of the sweep store(s) in DIR."""
-    root = Path(args.dir)
-    stores = find_stores(root)
-    out = Path(args.out) if args.out else root / "figures"
-    files = []
-    for store in stores:
-        target = out if len(stores) == 1 else out / store.root.name
-        files += make_figures(store, target, compute_extra=not args.no_compute)
-    for f in files:
-        print(f)
-    return 0

@@ -1,20 +1,19 @@
 """Rub detection from probe signals only (condition-monitoring.md Sec 3.2) and scoring against ground truth.
 
 Features per probe pair: sub-synchronous / 1X, harmonics / 1X, reverse / forward full-spectrum energy, orbit
-clipping (flattening) index, clearance use. `tpjb-rig score run.mcap` compares the detector with the contacts.
+clipping (flattening) index, clearance use. `score_run` compares the detector with a recording's contacts.
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import RecordingError
+from ..model.blocks import CHANNELS
 from .spectra import (DEFAULT_ORDERS, MarkHistory, SampleWindow, pair_spectrum, resolvable_orders,
                       shaft_angle_from_marks)
 
-CHANNELS = ("journal_l", "journal_r", "disk")
 PIVOT_ANGLES_DEG = (18.0, 90.0, 162.0, 234.0, 306.0)  # config/paper.yaml bearing.pivot_angles_deg
 CLEARANCE_B = 98e-6                                  # m, C_b of the paper's TPJB (config/paper.yaml)
 N_DIRECTIONS = 36                                    # directions of the orbit-flattening search
@@ -222,15 +221,12 @@ def precision_recall(predicted: np.ndarray, actual: np.ndarray) -> dict:
             "n": int(len(predicted))}
 
 
-def _stamp(h) -> float:
-    return h.stamp.sec + h.stamp.nanosec * 1e-9
-
-
 def read_run(path: str) -> dict:
     """Probe blocks, keyphasor marks, truth contacts and recorded /monitor/rub of a rig MCAP (no rclpy needed)."""
     from pathlib import Path
 
     from ..record.mcap_reader import iter_messages
+    from ..record.messages import bearing_state_fields, keyphasor_arrays, probe_columns, rub_status_fields, seconds
 
     if not Path(path).is_file():
         raise RecordingError(f"{path}: no such recording")
@@ -238,16 +234,16 @@ def read_run(path: str) -> dict:
     for topic, _log_ns, msg in iter_messages(path, topics=["/rig/probes", "/rig/keyphasor", "/truth/bearing/L",
                                                            "/truth/bearing/R", "/monitor/rub"]):
         if topic == "/rig/probes":
-            cols = {f"{c}_{a}": np.asarray(getattr(msg, f"{c}_{a}"), dtype=float) for c in CHANNELS for a in "xy"}
-            out["probes"].append((_stamp(msg.header), float(msg.sample_rate), cols))
+            out["probes"].append((seconds(msg.header.stamp), float(msg.sample_rate), probe_columns(msg)))
         elif topic == "/rig/keyphasor":
-            out["marks"].append((np.array([mk.sec + mk.nanosec * 1e-9 for mk in msg.marks]),
-                                 np.asarray(msg.revolution, dtype=np.int64), np.asarray(msg.speed_rpm, dtype=float)))
+            out["marks"].append(keyphasor_arrays(msg))
         elif topic.startswith("/truth/bearing/"):
-            out["truth"].append((_stamp(msg.header), int(msg.n_samples), bool(any(msg.contact)),
-                                 float(max(msg.asperity_force_max)) if len(msg.asperity_force_max) else 0.0))
+            b = bearing_state_fields(msg)
+            peak = float(b["asperity_force_max"].max()) if len(b["asperity_force_max"]) else 0.0
+            out["truth"].append((b["t"], b["n_samples"], bool(b["contact"].any()), peak))
         else:
-            out["rub"].append((_stamp(msg.header), float(msg.score), bool(msg.rub)))
+            r = rub_status_fields(msg)
+            out["rub"].append((r["t"], r["score"], r["rub"]))
     out["probes"].sort(key=lambda r: r[0])
     return out
 
@@ -304,19 +300,3 @@ def score_run(path: str, rerun: bool = False, window: int = 4096, hop: int = 204
                 "truth_min_force_N": float(min_force),
                 "truth_contact_fraction": float(np.mean(contact))})
     return res
-
-
-def cmd_score(args) -> int:
-    """`tpjb-rig score run.mcap [--json] [--rerun]`: precision/recall/F1 of the rub detector vs ground truth."""
-    res = score_run(args.mcap, rerun=bool(getattr(args, "rerun", False)),
-                    window=int(getattr(args, "window", None) or 4096), hop=int(getattr(args, "hop", None) or 2048),
-                    min_force=float(getattr(args, "min_force", None) or 0.0))
-    if getattr(args, "json", False):
-        # undefined ratios (no positives) as null: strict JSON has no NaN
-        print(json.dumps({k: (None if isinstance(v, float) and v != v else v) for k, v in res.items()}, indent=2))
-    else:
-        print(f"rub detector vs ground truth ({res['source']}, window {res['window_s']:.3g} s, "
-              f"{res['n']} decisions, contact in {100 * res['truth_contact_fraction']:.1f} % of truth blocks)")
-        print(f"  precision {res['precision']:.3f}  recall {res['recall']:.3f}  F1 {res['f1']:.3f}  "
-              f"(tp {res['tp']}, fp {res['fp']}, fn {res['fn']}, tn {res['tn']})")
-    return 0

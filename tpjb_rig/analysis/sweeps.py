@@ -101,6 +101,12 @@ def build_spec(parameter: str, values: list[float], fixed: float, *, config: str
     }
 
 
+def default_fixed(parameter: str, config: str | None, overrides: dict, system_factory: str = DEFAULT_FACTORY) -> float:
+    """The held parameter of a sweep from the config's simulation section: unbalance for a speed sweep, else speed."""
+    _, sim = _config_defaults(config, dict(overrides or {}), system_factory)
+    return sim.get("unbalance") if parameter == "speed" else sim.get("speed_rpm")
+
+
 def _config_defaults(config, overrides, system_factory) -> tuple[str, dict]:
     """Absolute config path and its simulation section (defaults for revolutions and sample rate)."""
     from ..model.params import PAPER_CONFIG, load_config
@@ -401,59 +407,3 @@ def _run_on_dask(spec, store, chains, bar, scheduler, n_workers):
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-# ------------------------------------------------------------------------------------------ CLI
-def parse_overrides(items: list[str]) -> dict:
-    """--set KEY=VALUE items -> {dotted key: YAML value}."""
-    import yaml
-    out = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ConfigError(item, None, "overrides are KEY=VALUE with a dotted key, e.g. surface.model=smooth")
-        key, text = item.split("=", 1)
-        out[key.strip()] = yaml.safe_load(text)
-    return out
-
-
-def spec_from_args(args) -> dict:
-    """The sweep spec of a parsed `tpjb-rig sweep speed|unbalance` command line."""
-    overrides = parse_overrides(args.overrides)
-    factory = getattr(args, "system_factory", None) or DEFAULT_FACTORY
-    _, sim = _config_defaults(args.config, overrides, factory)
-    if args.parameter == "speed":
-        fixed = args.unbalance if args.unbalance is not None else sim.get("unbalance")
-        if fixed is None or fixed < 0:
-            raise ConfigError("--unbalance", fixed, "required (kg m, >= 0)")
-    else:
-        fixed = args.speed if args.speed is not None else sim.get("speed_rpm")
-        if fixed is None or fixed <= 0:
-            raise ConfigError("--speed", fixed, "required (rpm, > 0)")
-    directions = ("up", "down") if args.direction == "both" else (args.direction,)
-    values = grid(args.start, args.stop, args.step, args.parameter)
-    extra = {k: getattr(args, k) for k in ("excerpt_revolutions", "seed", "lyapunov_renorms")
-             if getattr(args, k, None) is not None}
-    return build_spec(args.parameter, values, fixed, config=args.config, overrides=overrides,
-                      directions=directions, n_chains=args.chains or 1,
-                      transient_revolutions=args.transient_revolutions, sampled_revolutions=args.sampled_revolutions,
-                      system_factory=factory, **extra)
-
-
-def cmd_sweep(args) -> int:
-    """`tpjb-rig sweep speed|unbalance ...`: run or resume a sweep; print the summary (JSON with --json)."""
-    if args.workers is not None and args.workers < 0:
-        raise ConfigError("--workers", args.workers, "must be >= 0 (0 = run in this process, no Dask)")
-    spec = spec_from_args(args)
-    store = run_sweep(spec, args.out, scheduler=args.scheduler, n_workers=args.workers,
-                      progress=not args.json)
-    rows = store.table()
-    hyst = store.hysteresis()
-    summary = {"out": str(Path(args.out).resolve()), "points": len(rows),
-               "expected": len(spec["values"]) * len(spec["directions"]),
-               "diverged": sum(r["status"] != "ok" for r in rows), "coexisting": [h["value"] for h in hyst]}
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print(f"{summary['points']}/{summary['expected']} points in {summary['out']} "
-              f"({summary['diverged']} diverged); coexisting attractors at {summary['coexisting']}")
-    return 0

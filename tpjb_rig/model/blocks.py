@@ -6,6 +6,8 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 BEARINGS = ("L", "R")  # left (drive end) and right journal bearing
+# probe pairs of the rig, in ProbeBlock field order (<channel>_x, <channel>_y): journal L, journal R, disk
+CHANNELS = ("journal_l", "journal_r", "disk")
 
 
 @dataclass

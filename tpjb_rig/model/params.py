@@ -211,7 +211,7 @@ def load_config(path: str | Path | None = None, overrides: dict | list[str] | No
             raw[key] = _deep_merge(raw[key], value)
         else:
             raw[key] = value
-    for key, value in _parse_overrides(overrides).items():
+    for key, value in parse_overrides(overrides).items():
         _set_dotted(raw, key, value)
     raw["source"] = str(path)
     cfg = _build(Config, raw, "")
@@ -219,7 +219,8 @@ def load_config(path: str | Path | None = None, overrides: dict | list[str] | No
     return cfg
 
 
-def _parse_overrides(overrides) -> dict:
+def parse_overrides(overrides) -> dict:
+    """--set KEY=VALUE items (or a dict) -> {dotted key: YAML value}."""
     if not overrides:
         return {}
     if isinstance(overrides, dict):

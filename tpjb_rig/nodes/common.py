@@ -1,7 +1,6 @@
 """Shared wiring of the rig nodes: topic table and QoS (docs/INTERFACES.md), parameter helpers, sim time, QoS checks."""
 from __future__ import annotations
 
-import importlib
 import math
 import signal
 
@@ -13,6 +12,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 
+from ..record.messages import msg_class, seconds, time_msg  # noqa: F401 (the nodes' wiring)
 from .env import ensure_ament_prefix
 
 ensure_ament_prefix()
@@ -44,28 +44,9 @@ TOPICS: dict[str, tuple[str, QoSProfile]] = {
 SIMULATOR_TOPICS = ("/clock", "/rig/probes", "/rig/keyphasor", "/rig/status", "/truth/bearing/L", "/truth/bearing/R")
 
 
-def msg_class(type_name: str):
-    """Message class of "pkg/msg/Type" (rosidl_runtime_py is not in the wheels)."""
-    pkg, _, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{pkg}.msg"), name)
-
-
 def sim_time_override() -> Parameter:
     """use_sim_time = true: every node but the simulator follows /clock."""
     return Parameter("use_sim_time", Parameter.Type.BOOL, True)
-
-
-def time_msg(t: float):
-    """builtin_interfaces/Time of t seconds (nanosecond rounding never yields nanosec = 1e9)."""
-    from builtin_interfaces.msg import Time
-
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def seconds(stamp) -> float:
-    """Seconds of a builtin_interfaces/Time."""
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def declare_float(node, name: str, default: float, lo: float, hi: float, description: str) -> float:

@@ -10,6 +10,7 @@ from ..errors import InterfaceMissing
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 INTERFACE_PACKAGES = ("tpjb_rig_msgs", "rosgraph_msgs", "diagnostic_msgs")
+VIEWER_PREFIX = "TPJB_RERUN_VIEWER "   # the line the rerun bridge prints to say where the live view is
 BUILD_HINT = "build it with `make setup` (runs tools/build_msgs.py into the venv)"
 
 

@@ -1,4 +1,4 @@
-"""`tpjb-rig run`: validate the config, start one process per node on a private loopback domain, stop them cleanly.
+"""The rig launcher: plan a run, start one process per node on a private loopback domain, stop them cleanly.
 
 Order: recorder, monitors, rerun bridge, then the simulator (which waits for the recorder's subscriptions).
 The simulator's `duration` ends the run; Ctrl-C / SIGTERM stop the simulator first, then the rest, so the MCAP
@@ -17,7 +17,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ..errors import TpjbRigError
-from .env import REPO_ROOT, check_interfaces, default_domain_id, ros_env
+from .env import REPO_ROOT, VIEWER_PREFIX, check_interfaces, default_domain_id, ros_env
 
 ALL_NODES = ("recorder", "fft_monitor", "poincare_monitor", "rub_detector", "rerun_bridge", "simulator")
 # ROS node names of the probe consumers the simulator waits for before its first block
@@ -91,16 +91,6 @@ def parse_nodes(text: str | None) -> tuple[str, ...]:
     return tuple(n for n in ALL_NODES if n in names or n in ("simulator", "recorder"))
 
 
-def check_run_args(args) -> None:
-    """Command-line values outside what the nodes accept: a clear error before anything starts."""
-    checks = (("--duration", args.duration, 0.0, 1.0e6),
-              ("--real-time-factor", getattr(args, "real_time_factor", None), 0.0, 100.0),
-              ("--domain-id", getattr(args, "domain_id", None), 0, 101))
-    for flag, value, lo, hi in checks:
-        if value is not None and not lo <= value <= hi:
-            raise TpjbRigError(f"{flag} = {value!r}: must be in [{lo:g}, {hi:g}]")
-
-
 def check_rig_ranges(cfg) -> None:
     """Config values the simulator node accepts (its parameter ranges are narrower than the model's)."""
     from ..errors import ConfigError
@@ -112,19 +102,32 @@ def check_rig_ranges(cfg) -> None:
             raise ConfigError(key, value, f"the rig simulator accepts [{lo:g}, {hi:g}]")
 
 
-def make_plan(args, cfg) -> RunPlan:
+@dataclass
+class RunOptions:
+    """What the user chose for a run (the `tpjb-rig run` options); None = the default."""
+
+    duration: float = 10.0
+    record: str | None = None
+    viewer: str | None = None
+    nodes: str | None = None
+    domain_id: int | None = None
+    model: str | None = None
+    real_time_factor: float | None = None
+
+
+def make_plan(options: RunOptions, cfg) -> RunPlan:
     """Paths, domain, viewer and per-node parameters of this run."""
-    mcap = Path(args.record) if getattr(args, "record", None) else REPO_ROOT / "runs" / run_stamp() / "rig.mcap"
+    mcap = Path(options.record) if options.record else REPO_ROOT / "runs" / run_stamp() / "rig.mcap"
     run_dir = mcap.parent
-    viewer = getattr(args, "viewer", None) or default_viewer()
-    nodes = parse_nodes(getattr(args, "nodes", None))
+    viewer = options.viewer or default_viewer()
+    nodes = parse_nodes(options.nodes)
     rrd = run_dir / "rig.rrd" if ("rerun_bridge" in nodes and viewer in ("rrd", "native", "web")) else None
-    domain = args.domain_id if getattr(args, "domain_id", None) is not None else default_domain_id()
+    domain = options.domain_id if options.domain_id is not None else default_domain_id()
     config = str(Path(cfg.source).resolve()) if getattr(cfg, "source", "") else ""
-    sim = {"model": getattr(args, "model", None) or "tpjb", "config": config, "duration": float(args.duration),
+    sim = {"model": options.model or "tpjb", "config": config, "duration": float(options.duration),
            "speed_rpm": float(cfg.simulation.speed_rpm), "unbalance": float(cfg.simulation.unbalance),
            "sample_rate": float(cfg.simulation.sample_rate), "surface": cfg.surface.model,
-           "real_time_factor": float(1.0 if getattr(args, "real_time_factor", None) is None else args.real_time_factor),
+           "real_time_factor": float(1.0 if options.real_time_factor is None else options.real_time_factor),
            "wait_for_node": "rig_recorder", "report_path": str(run_dir / "simulator.json"),
            "wait_for_probe_nodes": ",".join(PROBE_NODES[n] for n in nodes if n in PROBE_NODES),
            "wait_timeout": 60.0}
@@ -190,9 +193,6 @@ def exit_ok(code: int, stopped: bool) -> bool:
     return code == 0 or (stopped and code in (-signal.SIGINT, -signal.SIGTERM, 130, 143))
 
 
-VIEWER_PREFIX = "TPJB_RERUN_VIEWER "   # the rerun bridge's line saying where the live view is
-
-
 def viewer_line(bridge: NodeProcess | None) -> str | None:
     """The bridge's viewer announcement (web URL, native viewer, rrd file), once it has printed it."""
     if bridge is None or not bridge.log_path.is_file():
@@ -203,12 +203,12 @@ def viewer_line(bridge: NodeProcess | None) -> str | None:
     return None
 
 
-def watch(nodes: dict[str, NodeProcess]) -> str:
+def watch(nodes: dict[str, NodeProcess], announce=print) -> str:
     """Block until the simulator finishes (returns 'finished') or another node dies (raises NodeFailed)."""
     announced = "rerun_bridge" not in nodes
     while True:
         if not announced and (line := viewer_line(nodes["rerun_bridge"])):
-            print(f"tpjb-rig run: {line}", flush=True)
+            announce(line)
             announced = True
         for name, node in nodes.items():
             code = node.proc.poll()
@@ -280,30 +280,6 @@ def summarize(plan: RunPlan, outcome: str) -> dict:
     return summary
 
 
-def print_summary(s: dict, plan: RunPlan) -> None:
-    """Human-readable run summary."""
-    sim = s.get("simulator", {})
-    print(f"\ntpjb-rig run: {s['outcome']}  (domain {s['domain_id']}, model {sim.get('model', '?')})")
-    print(f"  simulated {sim.get('sim_time', 0.0):.3f} s, achieved real-time factor "
-          f"{sim.get('real_time_factor', 0.0):.2f}")
-    print(f"  {'topic':<20} {'type':<36} {'count':>7} {'rate Hz':>9} {'published':>10}")
-    published = sim.get("counts", {})
-    for topic, r in sorted(s.get("topics", {}).items()):
-        pub = published.get(topic, "")
-        print(f"  {topic:<20} {r['type']:<36} {r['count']:>7} {r['rate_hz']:>9.1f} {pub!s:>10}")
-    reg, rub = s.get("regime"), s.get("rub")
-    print(f"  regime: {reg['regime']} (period {reg['period']}, {reg['channel']})" if reg else "  regime: (no data)")
-    print(f"  rub: {'ALARM' if rub['rub'] else 'no rub'} (score {rub['score']:.2f}"
-          f"{', ' + ', '.join(rub['flags']) if rub['flags'] else ''})" if rub else "  rub: (no data)")
-    for err in sim.get("qos_errors", []) + s.get("recorder", {}).get("errors", []):
-        print(f"  WARNING: {err}")
-    print(f"  recording: {plan.mcap}")
-    if plan.rrd is not None:
-        print(f"  rerun file: {plan.rrd}\n  view: .venv/bin/rerun {plan.rrd}   (or .venv/bin/rerun {plan.mcap})")
-    else:
-        print(f"  view: .venv/bin/tpjb-rig view {plan.mcap}  then  .venv/bin/rerun <file>.rrd")
-
-
 def check_node_modules(nodes) -> None:
     """Every node to start has its module (tpjb_rig.nodes.<name>), else a clear error before starting any."""
     import importlib.util
@@ -314,21 +290,18 @@ def check_node_modules(nodes) -> None:
                            f"(start a subset with --nodes)")
 
 
-def cmd_run(args) -> int:
-    """Validate, launch, watch, stop, summarise; non-zero if a node failed."""
-    from ..model.params import load_config
+def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
+    """Start the plan's nodes, watch them, stop them; returns (outcome, problems) and writes summary.json.
 
-    check_run_args(args)
-    cfg = load_config(args.config, args.overrides)          # ConfigError names the key, before any node starts
-    check_rig_ranges(cfg)
-    plan = make_plan(args, cfg)
+    outcome: 'finished' (the simulator ended the run), 'interrupted' (Ctrl-C / SIGTERM) or 'failed' (a node died).
+    `announce(text)` receives the progress lines (where the logs are, the viewer's address).
+    """
     check_node_modules(plan.nodes)
     env = ros_env(plan.domain_id)
     check_interfaces(env=env)                               # InterfaceMissing: a clear error, not silence
     log_dir = plan.run_dir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    print(f"tpjb-rig run: {', '.join(plan.nodes)} on ROS domain {plan.domain_id} (loopback), logs in {log_dir}",
-          flush=True)
+    announce(f"{', '.join(plan.nodes)} on ROS domain {plan.domain_id} (loopback), logs in {log_dir}")
     # install both handlers explicitly: a launcher started as a background job of a non-interactive shell
     # inherits SIGINT as "ignored", and Python then never turns Ctrl-C into KeyboardInterrupt
     previous = signal.signal(signal.SIGTERM, raise_interrupt)
@@ -338,7 +311,7 @@ def cmd_run(args) -> int:
     try:
         for name in plan.nodes:
             nodes[name] = start_node(name, plan.params[name], env, log_dir)
-        outcome = watch(nodes)
+        outcome = watch(nodes, announce)
     except KeyboardInterrupt:
         outcome = "interrupted"
     except NodeFailed as exc:
@@ -347,10 +320,4 @@ def cmd_run(args) -> int:
         problems += shutdown(nodes, GRACE_S if outcome != "failed" else 0.2, skip=dead)
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)
-    summary = summarize(plan, outcome)
-    print_summary(summary, plan)
-    for p in problems:
-        print(f"tpjb-rig run: error: {p}", file=sys.stderr)
-    if problems:
-        return 1
-    return 130 if outcome == "interrupted" else 0
+    return outcome, problems

@@ -18,7 +18,7 @@ from .common import RECORD_QOS, TOPICS, declare_string, msg_class, qos_yaml_entr
 REPORT_PREFIX = "TPJB_RECORDER_REPORT "
 
 
-class RigRecorder(Node):
+class RecorderNode(Node):
     """One raw subscription per topic; the channel is registered with its publishers' QoS on the first message."""
 
     def __init__(self, **node_kwargs):
@@ -76,7 +76,7 @@ class RigRecorder(Node):
 
 
 def main(args=None) -> int:
-    return run_node(RigRecorder, args)
+    return run_node(RecorderNode, args)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Rerun bridge node: the rig topics logged live with the rig blueprint (via tpjb_rig.record.rerun_log).
+"""Rerun bridge node: the rig topics logged live with the rig blueprint (via tpjb_rig.record.rig_logger).
 
 Run: python -m tpjb_rig.nodes.rerun_bridge --ros-args -p viewer:=rrd -p rrd_path:=runs/x/rig.rrd -p use_sim_time:=true
 
@@ -26,18 +26,20 @@ import warnings
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from ..record import rerun_log
+from ..errors import TpjbRigError
+from ..record.rerun_viewer import open_sinks, stop_process
+from ..record.rig_logger import RigLogger, bearing_clearance
 from .common import TOPICS, QosGuard, declare_float, declare_int, declare_string, msg_class, run_node, \
     sim_time_override
+from .env import VIEWER_PREFIX
 
 VIEWERS = ("auto", "web", "native", "rrd", "none")
 # Probe blocks arrive at ~100 Hz best effort; a deep queue rides out a slow logging call without losses.
 PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
-VIEWER_PREFIX = "TPJB_RERUN_VIEWER "
 
 
-class RerunBridge(Node):
+class RerunBridgeNode(Node):
     """Logs every rig topic to rerun through RigLogger."""
 
     def __init__(self, **kwargs):
@@ -59,12 +61,12 @@ class RerunBridge(Node):
                                             "cascade x range: +-this order of running speed"),
         )
         if viewer not in VIEWERS:
-            raise rerun_log.TpjbRigError(f"parameter viewer = {viewer!r}: must be one of {', '.join(VIEWERS)}")
+            raise TpjbRigError(f"parameter viewer = {viewer!r}: must be one of {', '.join(VIEWERS)}")
         self.exit_code = 0
         self.viewer_proc = None
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            self.rec, self.sink, self.viewer_proc, desc = rerun_log.open_sinks(
+            self.rec, self.sink, self.viewer_proc, desc = open_sinks(
                 viewer, rrd_path=rrd_path or None, grpc_port=grpc_port, web_port=web_port)
         for w in caught:
             self.get_logger().warning(str(w.message))
@@ -73,7 +75,7 @@ class RerunBridge(Node):
         self.guard = QosGuard(self)
         self.logger = None
         if self.rec is not None:
-            self.logger = rerun_log.RigLogger(self.rec, clearance=rerun_log.bearing_clearance(config or None),
+            self.logger = RigLogger(self.rec, clearance=bearing_clearance(config or None),
                                               **options)
             for topic, handler in self.logger.handlers().items():
                 type_name, qos = TOPICS[topic]
@@ -102,12 +104,12 @@ class RerunBridge(Node):
             print(f"rerun_bridge: logged {counts}", flush=True)  # the ROS context may already be shut down
             self.rec = None
         if self.owns_viewer:
-            rerun_log.stop_process(self.viewer_proc)
+            stop_process(self.viewer_proc)
 
 
 def main(args=None) -> int:
     """Entry point: python -m tpjb_rig.nodes.rerun_bridge --ros-args -p viewer:=... -p rrd_path:=..."""
-    return run_node(RerunBridge, args)
+    return run_node(RerunBridgeNode, args)
 
 
 if __name__ == "__main__":

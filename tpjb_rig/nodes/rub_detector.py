@@ -4,52 +4,30 @@ Run: python -m tpjb_rig.nodes.rub_detector --ros-args -p window:=4096 -p alarm_s
 """
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.node import Node
 
 from ..analysis.rub import CLEARANCE_B, DEFAULT_THRESHOLDS, PIVOT_ANGLES_DEG, RubDetector as RubStream, rub_score
-from .common import (TOPICS, QosGuard, declare_float, declare_int, declare_string,
-                     msg_class, run_node, seconds, sim_time_override, time_msg)
-from .convert import f64
-from .fft_monitor import (CHANNELS, check_channels, keyphasor_arrays, parse_channels, probe_columns,
-                          subscribe_probes)
+from ..record.messages import DIAGNOSTIC_ERROR, DIAGNOSTIC_OK, DIAGNOSTIC_WARN, diagnostics_msg, rub_status_msg
+from .common import declare_float, declare_int, run_node
+from .probe_monitor import ProbeMonitorNode, check_channels, parse_channels
 
 
-def rub_status_msg(result):
-    """RubStatus message of one RubResult."""
-    msg = msg_class(TOPICS["/monitor/rub"][0])()
-    msg.header.stamp = time_msg(result.t_end)
-    msg.header.frame_id = "rotor"
-    msg.score, msg.rub, msg.flags = float(result.score), bool(result.rub), list(result.flags)
-    msg.feature_names = list(result.features)
-    msg.feature_values = f64(list(result.features.values()))
-    return msg
-
-
-def diagnostics_msg(result, warn_score: float, alarm_score: float) -> DiagnosticArray:
+def rub_diagnostics_msg(result, warn_score: float, alarm_score: float):
     """/diagnostics: one status for the machine, OK below warn_score, WARN below alarm_score, else ERROR."""
-    level = (DiagnosticStatus.OK if result.score < warn_score else
-             DiagnosticStatus.WARN if result.score < alarm_score else DiagnosticStatus.ERROR)
-    text = {DiagnosticStatus.OK: "no rub", DiagnosticStatus.WARN: "rub suspected",
-            DiagnosticStatus.ERROR: "rub"}[level]
+    level = (DIAGNOSTIC_OK if result.score < warn_score else
+             DIAGNOSTIC_WARN if result.score < alarm_score else DIAGNOSTIC_ERROR)
+    text = {DIAGNOSTIC_OK: "no rub", DIAGNOSTIC_WARN: "rub suspected", DIAGNOSTIC_ERROR: "rub"}[level]
     if result.flags:
         text += ": " + ", ".join(result.flags)
-    values = [KeyValue(key="score", value=f"{result.score:.4f}")]
-    values += [KeyValue(key=k, value=f"{v:.6g}") for k, v in result.features.items()]
-    arr = DiagnosticArray()
-    arr.header.stamp = time_msg(result.t_end)
-    arr.status = [DiagnosticStatus(level=level, name="tpjb_rig/rub_detector", message=text, hardware_id="rotor",
-                                   values=values)]
-    return arr
+    values = {"score": f"{result.score:.4f}", **{k: f"{v:.6g}" for k, v in result.features.items()}}
+    return diagnostics_msg(result.t_end, "tpjb_rig/rub_detector", level, text, values)
 
 
-class RubDetector(Node):
+class RubDetectorNode(ProbeMonitorNode):
     """Rub score and flags from probe features (sub-synchronous, harmonics, reverse whirl, clipping, clearance)."""
 
     def __init__(self, **kwargs):
-        overrides = [sim_time_override()] + list(kwargs.pop("parameter_overrides", []))
-        super().__init__("rub_detector", parameter_overrides=overrides, **kwargs)
+        super().__init__("rub_detector", **kwargs)
         declare_int(self, "window", 4096, 256, 1 << 20, "samples analysed per decision")
         declare_int(self, "hop", 2048, 1, 1 << 20, "samples between decisions (<= window)")
         declare_float(self, "alarm_score", 0.5, 0.01, 1.0, "score at which rub = true (diagnostics ERROR)")
@@ -61,16 +39,12 @@ class RubDetector(Node):
         for name, (lo, hi, w) in DEFAULT_THRESHOLDS.items():
             self.declare_parameter(f"threshold.{name}", [lo, hi, w], ParameterDescriptor(
                 description=f"[lo, hi, weight] of feature {name}: contribution ramps 0 -> weight from lo to hi"))
-        declare_string(self, "channels", ",".join(CHANNELS), "comma-separated probe pairs")
+        self.declare_channels()
         self.add_on_set_parameters_callback(self.on_set)
         self.add_post_set_parameters_callback(lambda params: self.rebuild())
-        self.qos = QosGuard(self)
-        self.pub = self.create_publisher(msg_class(TOPICS["/monitor/rub"][0]), "/monitor/rub",
-                                         TOPICS["/monitor/rub"][1], event_callbacks=self.qos.publisher("/monitor/rub"))
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", TOPICS["/diagnostics"][1],
-                                              event_callbacks=self.qos.publisher("/diagnostics"))
-        subscribe_probes(self)
-        self.published = 0
+        self.pub = self.rig_publisher("/monitor/rub")
+        self.pub_diag = self.rig_publisher("/diagnostics")
+        self.subscribe_probes()
         self.rebuild()
 
     def thresholds(self, params=()) -> dict:
@@ -109,20 +83,16 @@ class RubDetector(Node):
         self.stream = RubStream(g("window"), g("hop"), g("alarm_score"), g("clearance_m"),
                                 tuple(g("pivot_angles_deg")), self.thresholds(), parse_channels(g("channels")))
 
-    def on_keyphasor(self, msg) -> None:
-        self.stream.add_marks(*keyphasor_arrays(msg))
-
-    def on_probes(self, msg) -> None:
-        result = self.stream.add_block(seconds(msg.header.stamp), msg.sample_rate, probe_columns(msg))
+    def publish_result(self, result, msg) -> None:
         if result is None:
             return
         self.pub.publish(rub_status_msg(result))
-        self.pub_diag.publish(diagnostics_msg(result, self.warn_score, self.alarm_score))
+        self.pub_diag.publish(rub_diagnostics_msg(result, self.warn_score, self.alarm_score))
         self.published += 1
 
 
 def main(args=None) -> int:
-    return run_node(RubDetector, args)
+    return run_node(RubDetectorNode, args)
 
 
 if __name__ == "__main__":

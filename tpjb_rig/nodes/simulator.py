@@ -17,7 +17,7 @@ from rclpy.node import Node
 from ..errors import IntegrationDiverged, TpjbRigError
 from .common import (TOPICS, SIMULATOR_TOPICS, QosGuard, check_choices, declare_float, declare_int, declare_string,
                      msg_class, run_node)
-from .convert import bearing_state_msg, clock_msg, keyphasor_msg, probe_block_msg, rig_status_msg
+from ..record.messages import bearing_state_msg, clock_msg, keyphasor_msg, probe_block_msg, rig_status_msg
 
 CHOICES = {"surface": ("rough", "smooth"), "model": ("tpjb", "linear")}
 REBUILD = ("sample_rate", "surface", "model", "config")   # need a new model or stepper
@@ -35,7 +35,7 @@ def build_model(model: str, config: str, surface: str):
     return RotorBearingSystem.from_config(config or None, overrides)
 
 
-class RigSimulator(Node):
+class SimulatorNode(Node):
     """Steps the model one block per timer tick (paced to real_time_factor) and publishes the rig topics."""
 
     def __init__(self, **node_kwargs):
@@ -231,7 +231,7 @@ class RigSimulator(Node):
 def make_node() -> Node:
     """The node, or a clear exit when the model cannot be built."""
     try:
-        return RigSimulator()
+        return SimulatorNode()
     except (TpjbRigError, ImportError, ValueError) as exc:
         rclpy.logging.get_logger("rig_simulator").error(f"cannot start the simulator: {type(exc).__name__}: {exc}")
         raise SystemExit(2) from exc

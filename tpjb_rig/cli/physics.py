@@ -1,0 +1,154 @@
+"""`tpjb-rig modes | bearing | simulate`: the physics core on its own (units converted to um, MPa, degC here)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .common import add_common, emit, load_cfg
+
+
+def add_parsers(sub) -> None:
+    """The physics-core subcommands."""
+    p = sub.add_parser("modes", help="natural frequencies of the rotor (first 8, Hz)")
+    add_common(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--support-stiffness", type=float, default=None, metavar="K_N_per_m",
+                   help="linear isotropic undamped supports of K at both journals")
+    g.add_argument("--speed", type=float, default=None, metavar="RPM", help="supports = linearised TPJBs at this speed")
+    p.add_argument("--n", type=int, default=8, help="number of frequencies to print")
+    p.set_defaults(handler=run_modes)
+
+    p = sub.add_parser("bearing", help="one bearing's static equilibrium, K and C")
+    add_common(p)
+    p.add_argument("--speed", type=float, required=True, metavar="RPM")
+    p.add_argument("--load", type=float, default=None, metavar="N",
+                   help="static load towards -Y (default: half the rotor weight)")
+    p.add_argument("--isoviscous", action="store_true", help="THD off, viscosity at the reference temperature")
+    p.set_defaults(handler=run_bearing)
+
+    p = sub.add_parser("simulate", help="time integration at one speed and unbalance -> file + summary")
+    add_common(p)
+    p.add_argument("--speed", type=float, required=True, metavar="RPM")
+    p.add_argument("--unbalance", type=float, required=True, metavar="ME_kg_m")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--revolutions", type=float, default=None)
+    g.add_argument("--duration", type=float, default=None, metavar="S")
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ")
+    p.add_argument("--transient-revolutions", type=float, default=None,
+                   help="revolutions discarded before the summary (default from config)")
+    p.add_argument("--isoviscous", action="store_true")
+    p.add_argument("--out", required=True, help="output file (.npz or .h5)")
+    p.set_defaults(handler=run_simulate)
+
+
+def run_modes(args) -> int:
+    """Natural frequencies (Hz): isotropic linear supports of K, or the linearised TPJBs at a speed."""
+    from ..model.operating_point import supported_frequencies
+    f, support = supported_frequencies(load_cfg(args), speed_rpm=args.speed, support_stiffness=args.support_stiffness,
+                                       n=args.n)
+    f = [float(x) for x in f]
+    lines = [f"support: {support['kind']}" + (f", K = {support['K_N_per_m']:.4g} N/m"
+                                              if support["kind"] != "linearised TPJB" else
+                                              f" at {args.speed:g} rpm")]
+    lines += [f"  mode {i + 1}: {x:10.3f} Hz" for i, x in enumerate(f)]
+    emit(args, {"support": support, "frequencies_hz": f}, lines)
+    return 0
+
+
+def run_bearing(args) -> int:
+    """One bearing's static equilibrium at a speed: position, pads, film, pressure, power, THD, K and C."""
+    from ..model.operating_point import bearing_operating_point
+    cfg = load_cfg(args)
+    op = bearing_operating_point(cfg, args.speed, args.load)
+    out = {
+        "speed_rpm": args.speed, "load_N": op.load, "isoviscous": op.isoviscous,
+        "eccentricity_ratio_Cb": op.eccentricity / op.C_b, "eccentricity_ratio_Cp": op.eccentricity / op.C_p,
+        "attitude_deg": op.attitude_deg, "X_um": op.X * 1e6, "Y_um": op.Y * 1e6,
+        "pad_tilt_mrad": (op.delta * 1e3).tolist(),
+        "h_min_um": (op.h_min * 1e6).tolist(), "p_max_MPa": (op.p_max / 1e6).tolist(),
+        "pad_load_N": op.pad_load.tolist(), "force_balance_N": list(op.force),
+        "power_loss_W": op.power_loss,
+        "K_N_per_m": op.K.tolist(), "C_N_s_per_m": op.C.tolist(),
+        "C_b_um": op.C_b * 1e6, "C_p_um": op.C_p * 1e6,
+    }
+    if op.T_max is not None:
+        out["pad_T_max_C"] = op.T_max.tolist()
+        out["pad_T_in_C"] = op.T_in.tolist()
+        out["pad_T_out_C"] = op.T_out.tolist()
+        out["thd_power_loss_W"] = op.thd_power_loss
+    thd = "isoviscous" if op.isoviscous else "THD"
+    lines = [f"bearing at {args.speed:g} rpm, load {op.load:.1f} N towards -Y ({thd})",
+             f"  eccentricity e/C_b = {out['eccentricity_ratio_Cb']:.4f}, attitude = {op.attitude_deg:.2f} deg",
+             f"  journal X = {out['X_um']:.3f} um, Y = {out['Y_um']:.3f} um   (C_b = {op.C_b * 1e6:.1f} um, "
+             f"C_p = {op.C_p * 1e6:.1f} um)",
+             f"  power loss = {op.power_loss:.1f} W"]
+    for k in range(len(op.delta)):
+        row = (f"  pad {k + 1} @ {cfg.bearing.pivot_angles_deg[k]:5.1f} deg: tilt {out['pad_tilt_mrad'][k]:+8.4f} mrad,"
+               f" h_min {out['h_min_um'][k]:7.2f} um, p_max {out['p_max_MPa'][k]:6.3f} MPa, load {op.pad_load[k]:8.1f} N")
+        if op.T_max is not None:
+            row += f", T_max {out['pad_T_max_C'][k]:5.1f} C"
+        lines.append(row)
+    lines.append("  K [N/m]   = " + np.array2string(op.K, precision=4))
+    lines.append("  C [N s/m] = " + np.array2string(op.C, precision=4))
+    emit(args, out, lines)
+    return 0
+
+
+def run_simulate(args) -> int:
+    """Integrate at one speed and unbalance; write the time series; print the steady-state summary."""
+    from ..errors import ConfigError
+    from ..model.system import RotorBearingSystem
+    cfg = load_cfg(args)
+    sysm = RotorBearingSystem(cfg)
+    if not args.speed > 0:
+        raise ConfigError("--speed", args.speed, "> 0 rpm")
+    if not args.unbalance >= 0:
+        raise ConfigError("--unbalance", args.unbalance, ">= 0 kg m")
+    res = sysm.simulate(args.speed, args.unbalance, duration_s=args.duration, revolutions=args.revolutions,
+                        sample_rate=args.sample_rate, transient_revolutions=args.transient_revolutions)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_result(res, out, cfg)
+    kp = res.keyphasor
+    summary = {
+        "speed_rpm": res.speed_rpm, "unbalance_kg_m": res.unbalance, "samples": int(len(res.blocks)),
+        "steady_samples": int(len(res.steady)), "transient_revolutions": res.transient_revolutions,
+        "orbit_pk_pk_um": {k: v * 1e6 for k, v in res.orbit_size().items()},
+        "mean_impact_force_N": res.mean_impact_force,
+        "poincare_points": int(len(kp)),
+        "poincare_journal_L_um": (kp.journal[:, 0, :] * 1e6).tolist(),
+        "poincare_disk_um": (kp.disk * 1e6).tolist(),
+        "integrator_steps": res.info.get("n_steps"), "out": str(out),
+    }
+    lines = [f"simulated {res.blocks.t[-1]:.4f} s at {res.speed_rpm:g} rpm, m_e = {res.unbalance:g} kg m -> {out}",
+             "  steady orbit pk-pk [um]: " + ", ".join(f"{k} {v:.2f}" for k, v in summary["orbit_pk_pk_um"].items()),
+             f"  mean impact (asperity) force: {res.mean_impact_force:.4g} N",
+             f"  Poincare points: {len(kp)}"]
+    if len(kp):
+        pts = kp.journal[-min(12, len(kp)):, 0, :] * 1e6
+        lines.append("  last journal-L Poincare points [um]: " +
+                     "; ".join(f"({x:.2f}, {y:.2f})" for x, y in pts))
+    emit(args, summary, lines)
+    return 0
+
+
+def save_result(res, path: Path, cfg) -> None:
+    """Write every sample, the keyphasor marks and provenance to .npz or .h5."""
+    from dataclasses import fields
+
+    from ..model.blocks import KeyphasorMarks, SampleBlock
+    arrays = {f.name: getattr(res.blocks, f.name) for f in fields(SampleBlock) if f.name != "keyphasor"}
+    arrays.update({f"kp_{f.name}": getattr(res.blocks.keyphasor, f.name) for f in fields(KeyphasorMarks)})
+    meta = {"speed_rpm": res.speed_rpm, "unbalance": res.unbalance, "mean_impact_force": res.mean_impact_force,
+            "transient_revolutions": res.transient_revolutions, "config": cfg.to_dict(),
+            "units": "SI (m, m/s, rad, N, s)"}
+    if path.suffix == ".h5":
+        import h5py
+        with h5py.File(path, "w") as f:
+            for k, v in arrays.items():
+                f.create_dataset(k, data=v, compression="gzip")
+            f.attrs["meta"] = json.dumps(meta)
+    else:
+        np.savez_compressed(path, meta=json.dumps(meta), final_state=res.final_state, **arrays)

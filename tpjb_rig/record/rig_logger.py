@@ -1,0 +1,246 @@
+"""`RigLogger`: rig messages (live from the bridge, or decoded from an MCAP) -> rerun logs, with the recent
+samples kept for orbits and the spectra kept for the cascade."""
+from __future__ import annotations
+
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from ..errors import TpjbRigError
+from .messages import as_f64, diagnostic_level, probe_columns, seconds
+from .rerun_log import (CHANNEL_TITLES, DIAGNOSTIC_LEVELS, VIEW_ORDER, log_alarm, log_cascade, log_keyphasor_marks,
+                        log_orbit, log_poincare, log_probe_block, log_rub, log_spectrum, log_status, log_styles,
+                        log_truth)
+
+
+class RigLogger:
+    """Turns rig messages into rerun logs; one instance per recording stream."""
+
+    def __init__(self, rec: rr.RecordingStream, *, clearance: float | None = None, orbit_revolutions: float = 4.0,
+                 orbit_interval: float = 0.02, spectrum_max_order: float = 5.0, cascade_rows: int = 40,
+                 cascade_interval: float = 0.2, cascade_max_order: float = 3.0):
+        if orbit_revolutions <= 0.0:
+            raise ValueError(f"orbit_revolutions = {orbit_revolutions}: must be > 0")
+        if orbit_interval < 0.0:
+            raise ValueError(f"orbit_interval = {orbit_interval}: must be >= 0 s")
+        if spectrum_max_order <= 0.0:
+            raise ValueError(f"spectrum_max_order = {spectrum_max_order}: must be > 0")
+        if cascade_rows < 1:
+            raise ValueError(f"cascade_rows = {cascade_rows}: must be >= 1")
+        if cascade_interval < 0.0:
+            raise ValueError(f"cascade_interval = {cascade_interval}: must be >= 0 s")
+        if cascade_max_order <= 0.0:
+            raise ValueError(f"cascade_max_order = {cascade_max_order}: must be > 0")
+        self.cascade_interval = cascade_interval
+        self.cascade_max_order = cascade_max_order
+        self.last_cascade_t: dict[str, float] = {ch: -np.inf for ch in VIEW_ORDER}
+        self.rec = rec
+        self.orbit_revolutions = orbit_revolutions
+        self.orbit_interval = orbit_interval
+        self.spectrum_max_order = spectrum_max_order
+        self.blocks: deque[tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]]] = deque()
+        self.marks: deque[float] = deque()
+        self.pending_marks: list[float] = []
+        self.last_orbit_t = -np.inf
+        self.cascade: dict[str, deque] = {ch: deque(maxlen=cascade_rows) for ch in VIEW_ORDER}
+        self.regime: dict[str, str] = {}
+        self.rub_state: tuple[bool, tuple[str, ...]] | None = None
+        self.diagnostics: dict[str, tuple[int, str]] = {}
+        self.speed_rpm = 0.0
+        self.counts: dict[str, int] = {}
+        log_styles(rec, clearance)
+
+    def _count(self, kind: str) -> None:
+        self.counts[kind] = self.counts.get(kind, 0) + 1
+
+    # -- probes and keyphasor ------------------------------------------------------------------
+    def probe_block(self, msg) -> None:
+        """ProbeBlock: timebase, buffered samples, and (throttled) orbits."""
+        self._count("probes")
+        cols = probe_columns(msg)
+        channels = {ch: (cols[f"{ch}_x"], cols[f"{ch}_y"]) for ch in VIEW_ORDER}
+        if len(channels["disk"][0]) == 0:
+            return
+        if msg.sample_rate <= 0.0:
+            raise ValueError(f"ProbeBlock.sample_rate = {msg.sample_rate}: must be > 0 Hz")
+        self.speed_rpm = float(msg.speed_rpm)
+        t = log_probe_block(self.rec, seconds(msg.header.stamp), float(msg.sample_rate), channels)
+        self.blocks.append((t, channels))
+        self._trim(t[-1])
+        self._flush_marks()
+        if t[-1] - self.last_orbit_t >= self.orbit_interval:
+            self._log_orbits(t[-1])
+            self.last_orbit_t = t[-1]
+
+    def keyphasor(self, msg) -> None:
+        """Keyphasor: exact once-per-rev mark times (logged once the probe samples around them are in)."""
+        self._count("keyphasor")
+        self.pending_marks.extend(seconds(m) for m in msg.marks)
+        if self._flush_marks() and self.blocks and self.last_orbit_t == self.blocks[-1][0][-1]:
+            # Marks can arrive after their probe block: redraw the newest orbits with their dots.
+            self._log_orbits(self.last_orbit_t)
+
+    def _window(self) -> float:
+        """Orbit window in s: `orbit_revolutions` at the current speed (0.1 s when stopped)."""
+        return self.orbit_revolutions * 60.0 / self.speed_rpm if self.speed_rpm > 0.0 else 0.1
+
+    def _trim(self, t_end: float) -> None:
+        keep = 2.0 * self._window()
+        while len(self.blocks) > 1 and self.blocks[1][0][0] < t_end - keep:
+            self.blocks.popleft()
+        while self.marks and self.marks[0] < t_end - keep:
+            self.marks.popleft()
+
+    def _samples(self):
+        t = np.concatenate([b[0] for b in self.blocks])
+        xy = {ch: (np.concatenate([b[1][ch][0] for b in self.blocks]),
+                   np.concatenate([b[1][ch][1] for b in self.blocks])) for ch in VIEW_ORDER}
+        return t, xy
+
+    def _flush_marks(self) -> int:
+        """Log the pending marks that the buffered samples cover; returns how many."""
+        if not self.pending_marks or not self.blocks:
+            return 0
+        t, xy = self._samples()
+        ready = sorted(m for m in self.pending_marks if t[0] <= m <= t[-1])
+        self.pending_marks = [m for m in self.pending_marks if m > t[-1]]  # older than the buffer: dropped
+        if not ready:
+            return 0
+        tm = np.asarray(ready)
+        for ch in VIEW_ORDER:
+            log_keyphasor_marks(self.rec, ch, tm, np.interp(tm, t, xy[ch][0]))
+        self.marks.extend(ready)
+        return len(ready)
+
+    def _log_orbits(self, t_end: float) -> None:
+        t, xy = self._samples()
+        sel = t >= t_end - self._window()
+        tm = np.asarray([m for m in self.marks if t[sel][0] <= m <= t_end])
+        for ch in VIEW_ORDER:
+            x, y = xy[ch]
+            log_orbit(self.rec, t_end, ch, x[sel], y[sel], np.interp(tm, t, x), np.interp(tm, t, y))
+
+    # -- monitors ----------------------------------------------------------------------------------
+    def spectrum(self, msg) -> None:
+        """Spectrum: half and full spectra, and the cascade of this channel."""
+        self._count("spectrum")
+        ch = msg.channel
+        if ch not in VIEW_ORDER:
+            raise ValueError(f"Spectrum.channel = {ch!r}: must be one of {VIEW_ORDER}")
+        t = seconds(msg.header.stamp)
+        speed = float(msg.speed_rpm)
+        f_max = self.spectrum_max_order * speed / 60.0 if speed > 0.0 else 0.5 * float(msg.sample_rate)
+        fwd, rev = as_f64(msg.full_forward), as_f64(msg.full_reverse)
+        log_spectrum(self.rec, t, ch, float(msg.df), as_f64(msg.magnitude_x), as_f64(msg.magnitude_y),
+                     fwd, rev, f_max)
+        if speed > 0.0 and len(fwd) and len(rev):
+            self.cascade[ch].append((speed, float(msg.df), fwd, rev))
+            # The whole cascade is redrawn each time: throttled, as its size grows with the rows kept.
+            if t - self.last_cascade_t[ch] >= self.cascade_interval:
+                log_cascade(self.rec, t, ch, list(self.cascade[ch]), self.cascade_max_order)
+                self.last_cascade_t[ch] = t
+
+    def poincare(self, msg) -> None:
+        """PoincareSet: scatter, period, 0-1 statistic; a regime change goes to the alarm log."""
+        self._count("poincare")
+        ch = msg.channel
+        if ch not in VIEW_ORDER:
+            raise ValueError(f"PoincareSet.channel = {ch!r}: must be one of {VIEW_ORDER}")
+        t = seconds(msg.header.stamp)
+        log_poincare(self.rec, t, ch, as_f64(msg.x), as_f64(msg.y), int(msg.period), msg.regime,
+                     float(msg.k_01))
+        previous = self.regime.get(ch)
+        if msg.regime != previous:
+            self.regime[ch] = msg.regime
+            level = "WARN" if msg.regime in ("chaotic", "quasi-periodic") else "INFO"
+            log_alarm(self.rec, t, "/alarms/regime",
+                      f"{CHANNEL_TITLES[ch]}: {previous or 'start'} -> {msg.regime} at {msg.speed_rpm:.0f} rpm "
+                      f"(K = {msg.k_01:.2f})", level)
+
+    def rub(self, msg) -> None:
+        """RubStatus: score series; alarm raised/changed/cleared goes to the text log."""
+        self._count("rub")
+        t = seconds(msg.header.stamp)
+        log_rub(self.rec, t, msg.score, msg.rub)
+        state = (bool(msg.rub), tuple(msg.flags))
+        if state == self.rub_state:
+            return
+        if msg.rub:
+            log_alarm(self.rec, t, "/alarms/rub",
+                      f"RUB score {msg.score:.2f}: {', '.join(msg.flags) or 'no flags'}", "WARN")
+        elif self.rub_state is not None and self.rub_state[0]:
+            log_alarm(self.rec, t, "/alarms/rub", f"rub cleared (score {msg.score:.2f})", "INFO")
+        self.rub_state = state
+
+    def diagnostic_array(self, msg) -> None:
+        """diagnostic_msgs/DiagnosticArray: each status logged when its level or message changes."""
+        self._count("diagnostics")
+        t = seconds(msg.header.stamp)
+        for status in msg.status:
+            level = diagnostic_level(status)
+            key = (level, status.message)
+            if self.diagnostics.get(status.name) == key:
+                continue
+            self.diagnostics[status.name] = key
+            name = "".join(c if c.isalnum() or c in "_-" else "_" for c in status.name) or "unnamed"
+            log_alarm(self.rec, t, f"/alarms/diagnostics/{name}", f"{status.name}: {status.message}",
+                      DIAGNOSTIC_LEVELS.get(level, "WARN"))
+
+    def status(self, msg) -> None:
+        """RigStatus: speed, setpoint, unbalance, real-time factor, markdown summary."""
+        self._count("status")
+        regimes = ", ".join(f"{CHANNEL_TITLES[c]} {r}" for c, r in self.regime.items()) or "-"
+        rub = "-" if self.rub_state is None else ("RUB" if self.rub_state[0] else "no rub")
+        summary = (f"**{msg.state}** | surface {msg.surface}\n\n"
+                   f"| | |\n|---|---|\n| sim time | {msg.sim_time:.3f} s |\n"
+                   f"| speed | {msg.speed_rpm:.0f} rpm (setpoint {msg.speed_setpoint_rpm:.0f}) |\n"
+                   f"| unbalance | {msg.unbalance:.4g} kg m |\n"
+                   f"| real-time factor | {msg.real_time_factor:.3f} (target {msg.real_time_factor_target:g}) |\n"
+                   f"| blocks / samples | {msg.blocks_published} / {msg.samples_published} |\n"
+                   f"| regime | {regimes} |\n| rub | {rub} |\n")
+        log_status(self.rec, seconds(msg.header.stamp), msg.speed_rpm, msg.speed_setpoint_rpm, msg.unbalance,
+                   msg.real_time_factor, summary)
+        if msg.state.startswith("error"):
+            log_alarm(self.rec, seconds(msg.header.stamp), "/alarms/simulator", msg.state, "ERROR")
+
+    def bearing_state(self, msg) -> None:
+        """BearingState (ground truth): asperity force and minimum film of one bearing."""
+        self._count("truth")
+        log_truth(self.rec, seconds(msg.header.stamp), msg.bearing, msg.asperity_force_total,
+                  as_f64(msg.h_min))
+
+    def handlers(self) -> dict[str, callable]:
+        """Topic -> method, the rig's topics of docs/INTERFACES.md."""
+        return {
+            "/rig/probes": self.probe_block,
+            "/rig/keyphasor": self.keyphasor,
+            "/rig/status": self.status,
+            "/truth/bearing/L": self.bearing_state,
+            "/truth/bearing/R": self.bearing_state,
+            "/monitor/spectrum": self.spectrum,
+            "/monitor/poincare": self.poincare,
+            "/monitor/rub": self.rub,
+            "/diagnostics": self.diagnostic_array,
+        }
+
+
+def bearing_clearance(config_path) -> float | None:
+    """Radial bearing clearance C_b = (D_b - D_j)/2 of a rig config (validated by load_config), None without one."""
+    if not config_path:
+        return None
+    from ..model.params import load_config
+
+    path = Path(config_path)
+    if not path.is_file():
+        raise TpjbRigError(f"config file '{path}' does not exist")
+    cfg = load_config(path)
+    d_j = cfg.rotor.journal.diameter if cfg.rotor is not None else None
+    d_j = cfg.bearing.journal_diameter if cfg.bearing is not None and cfg.bearing.journal_diameter else d_j
+    if cfg.bearing is None or d_j is None:
+        raise TpjbRigError(f"config '{path}': bearing.diameter and rotor.journal.diameter are needed")
+    c_b = 0.5 * (cfg.bearing.diameter - d_j)
+    if not c_b > 0.0:
+        raise TpjbRigError(f"config '{path}': bearing.diameter must exceed rotor.journal.diameter (C_b = {c_b})")
+    return c_b
