@@ -10,6 +10,8 @@ from ..errors import InterfaceMissing
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 INTERFACE_PACKAGES = ("tpjb_rig_msgs", "rosgraph_msgs", "diagnostic_msgs")
+# Fast DDS profile confining every node's sockets to the loopback interface (network exposure, docs/RELIABILITY.md)
+DDS_PROFILE = REPO_ROOT / "config" / "dds" / "fastdds_loopback.xml"
 VIEWER_PREFIX = "TPJB_RERUN_VIEWER "   # the line the rerun bridge prints to say where the live view is
 BUILD_HINT = "build it with `make setup` (runs tools/build_msgs.py into the venv)"
 
@@ -32,6 +34,13 @@ def ros_env(domain_id: int, base: dict | None = None) -> dict[str, str]:
         raise ValueError(f"domain_id = {domain_id}: must be in 0..101")
     env = dict(os.environ if base is None else base)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if DDS_PROFILE.is_file() and env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") == "rmw_fastrtps_cpp":
+        # Jazzy's rmw_fastrtps answers LOCALHOST with a UDP transport of its own, without an interface allowlist:
+        # its send sockets bind 0.0.0.0 and the host's external address. The profile confines discovery (unicast
+        # to 127.0.0.1, no multicast) and data (UDP on lo, shared memory) more strictly; rmw leaves a profile's
+        # transports alone only outside LOCALHOST, hence SUBNET, which the allowlist narrows to the loopback.
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(DDS_PROFILE)
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SUBNET"
     env.pop("ROS_LOCALHOST_ONLY", None)  # deprecated; if set it overrides the discovery range
     env["ROS_DOMAIN_ID"] = str(int(domain_id))
     prefixes = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
