@@ -32,6 +32,17 @@ RENDER_DEADLINE = float(os.environ.get("TPJB_BROWSER_DEADLINE", "80"))  # s afte
 SCREENSHOT = Path(os.environ.get("TPJB_SCREENSHOT", "build/browser/rig_viewer.png"))
 
 pytestmark = pytest.mark.browser
+INSTALL_HINT = "apt-get install chromium (Debian/Ubuntu), or TPJB_CHROMIUM=/path/to/chromium"
+
+
+def require_chromium() -> None:
+    """A missing browser: a reported skip on a developer's machine, a failure under CI (which installs it)."""
+    if os.access(CHROMIUM, os.X_OK):
+        return
+    text = f"no headless browser at {CHROMIUM}: {INSTALL_HINT}"
+    if os.environ.get("CI") == "true":
+        pytest.fail(text + " (CI=true: .ci/run installs it, so this is a set-up failure)")
+    pytest.skip(text)
 
 
 class DevTools:
@@ -250,6 +261,7 @@ def missing_plots(img: np.ndarray) -> dict[str, int]:
 
 
 def test_headless_chromium_shows_the_blueprint_with_non_empty_plots(served_viewer, tmp_path):
+    require_chromium()
     url, _ = served_viewer
     img = screenshot_viewer(url, tmp_path / "profile", rendered=lambda im: not missing_plots(im))
     assert img.shape == (HEIGHT, WIDTH, 3)
