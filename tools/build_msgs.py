@@ -132,7 +132,8 @@ def build() -> None:
     """Configure, build and install the interface package into the venv prefix."""
     for tool in ("cmake", "make", "cc", "c++"):
         if shutil.which(tool) is None:
-            raise SystemExit(f"build_msgs: '{tool}' not found; install cmake and a C/C++ compiler")
+            raise SystemExit(f"build_msgs: '{tool}' not found: the interface package needs cmake, make and a C/C++ "
+                             f"compiler (Debian/Ubuntu: sudo apt-get install cmake make g++ python3-dev)")
     env = build_env()
     if BUILD.exists():
         shutil.rmtree(BUILD)
