@@ -115,3 +115,41 @@ def test_state_at_the_next_sample_continues_the_trajectory_exactly(iso_system):
     scale = np.ptp(ref.journal[:, 0, 1])
     assert np.max(np.abs(blk.journal[:, 0, 1] - ref.journal[:, 0, 1])) < 1e-3 * scale
     assert np.max(np.abs(blk.disk[:, 1] - ref.disk[:, 1])) < 1e-3 * np.ptp(ref.disk[:, 1])
+
+
+def test_scipy_stepper_state_and_phase_continue_the_trajectory_like_the_fast_one(iso_system):
+    """The one stepper contract: state()/phase at st.t on the scipy engine too."""
+    s = RotorBearingSystem.from_config(overrides=ISO + ["numerics.integrator.method=scipy-BDF"])
+    a = s.stepper(9000.0, 0.02, 10000.0)
+    a.advance(137)
+    t, x, phase = a.t, a.state(), a.phase
+    ref = a.advance(80)
+    b = s.stepper(9000.0, 0.02, 10000.0, initial_state=x, t0=t, phi0=phase)
+    blk = b.advance(80)
+    np.testing.assert_allclose(blk.t, ref.t, rtol=0, atol=1e-12)
+    assert np.max(np.abs(blk.journal[:, 0, 1] - ref.journal[:, 0, 1])) < 1e-3 * np.ptp(ref.journal[:, 0, 1])
+
+
+def test_every_stepper_satisfies_the_stepper_protocol(iso_system):
+    from tpjb_rig.model.integrate import FastStepper, Stepper, StepperProtocol
+    from tpjb_rig.model.linear_rotor import LinearRotorSystem
+    fast = iso_system.stepper(6000.0, 0.01, 10000.0)
+    slow = RotorBearingSystem.from_config(overrides=ISO + ["numerics.integrator.method=scipy-BDF"]).stepper(
+        6000.0, 0.01, 10000.0)
+    lin = LinearRotorSystem.from_config().stepper(6000.0, 0.01, 10000.0, phi0=1.0)
+    assert isinstance(fast, FastStepper) and isinstance(slow, Stepper)
+    for st in (fast, slow, lin):
+        assert isinstance(st, StepperProtocol)
+        assert 0.0 <= st.phase < 2 * math.pi
+    assert lin.phase == pytest.approx(1.0)
+
+
+def test_state_layout_names_the_blocks_of_the_physical_state(iso_system):
+    lay = iso_system.physical_layout
+    st = iso_system.stepper(6000.0, 0.01, 10000.0)
+    x = st.state()
+    assert x.size == lay.size and lay.n_q == iso_system.rotor.n_dof
+    eq = iso_system.equilibrium(6000.0)
+    np.testing.assert_allclose(x[lay.q], eq.U, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(x[lay.delta].reshape(2, -1), eq.delta, rtol=0, atol=1e-15)
+    assert [b.stop - b.start for b in lay.blocks] == [lay.n_q, lay.n_q, lay.n_tilts, lay.n_tilts]

@@ -6,6 +6,7 @@ Fast path: one numba kernel for all pads (bearing_nb.tpjb_forces); reference: TP
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy import optimize
@@ -30,6 +31,20 @@ class Equilibrium:
     converged: bool
     residual: float          # |F + W| / |W| (or N if W = 0)
     loaded: np.ndarray | None = None   # (n_pads,) bool, False for a pad given zero load (unloaded-pad rule)
+
+
+class KernelArgs(NamedTuple):
+    """One bearing's packed geometry and work arrays, in the order bearing_nb.tpjb_forces takes them."""
+
+    params: np.ndarray       # (N_PARAMS,) float: geometry and surface constants at the P_* indices
+    iparams: np.ndarray      # (3,) int: n_pads, n_theta, n_z
+    padp: np.ndarray         # (n_pads, 2): pivot angle, dtheta
+    trig: np.ndarray         # (n_pads, 8, n_theta): cos/sin tables at the T_* rows
+    wz: np.ndarray           # z quadrature weights of the half grid
+    cav: np.ndarray          # (n_pads, n_unknowns) int8: warm-started active sets (cavitated nodes)
+    ab: np.ndarray           # banded matrix work array of the Reynolds solve
+    ph: np.ndarray           # (n_pads, n_unknowns): last pressure solution per pad (half grid)
+    wk: np.ndarray           # (N_WORK, n_theta): per-pad node work table at the W_* rows
 
 
 @dataclass
@@ -184,11 +199,11 @@ class TPJB:
         ph = np.zeros((self.n_pads, n_unk))
         wk = np.zeros((nb.N_WORK, self.n_theta))
         wz = reynolds.half_weights(self.n_z, self.dz)
-        self.kernel_args = (p, ip, padp, trig, wz, cav, ab, ph, wk)
+        self.kernel_args = KernelArgs(p, ip, padp, trig, wz, cav, ab, ph, wk)
         self.kernel = nb.tpjb_forces
         self._F = np.zeros(2)
         self._M = np.zeros(self.n_pads)
-        self._diag = np.zeros((self.n_pads, 5))
+        self._diag = np.zeros((self.n_pads, nb.N_DIAG))
         self._Fpad = np.zeros((self.n_pads, 2))
         self._mu = np.zeros((self.n_pads, self.n_theta))
 
@@ -257,7 +272,7 @@ class TPJB:
 
     def pressure(self, k):
         """Film pressure (n_theta, n_z) of pad k from the last evaluate() / pad_forces() (numba path)."""
-        return reynolds.expand_half(self.kernel_args[7][k], self.n_theta, self.n_z)
+        return reynolds.expand_half(self.kernel_args.ph[k], self.n_theta, self.n_z)
 
     # ------------------------------------------------------------------ numpy reference
     def _pad_reference(self, k, X, Y, Xd, Yd, dl, dld, omega, mu_k, p=None):
@@ -344,7 +359,7 @@ class TPJB:
         mu_arr = self._mu_array(mu, out=np.zeros((self.n_pads, self.n_theta)))
         F = np.zeros(2)
         M = np.zeros(self.n_pads)
-        diag = np.zeros((self.n_pads, 5))
+        diag = np.zeros((self.n_pads, nb.N_DIAG))
         for k in range(self.n_pads):
             _, f, M[k], diag[k] = self._pad_reference(k, X, Y, Xd, Yd, d[k], dd[k], omega, mu_arr[k])
             F += f
@@ -369,7 +384,7 @@ class TPJB:
     def _moments(self, X, Y, delta, omega, mu):
         """(normal-stress moment, hydrodynamic force, asperity force) per pad at zero velocities."""
         self._run(X, Y, 0.0, 0.0, delta, None, omega, mu)
-        return (self.kernel_args[8][nb.W_MN, :self.n_pads].copy(), self._diag[:, nb.D_HYDRO].copy(),
+        return (self.kernel_args.wk[nb.W_MN, :self.n_pads].copy(), self._diag[:, nb.D_HYDRO].copy(),
                 self._diag[:, nb.D_ASPERITY].copy())
 
     def normal_moments(self, X, Y, delta, omega, mu):

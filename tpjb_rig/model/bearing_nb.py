@@ -15,20 +15,21 @@ from tpjb_rig.model.contact_nb import asperity_pressure
 from tpjb_rig.model.film_nb import Phi_fs, Phi_s, h_T, phi_c, phi_f, phi_fp, phi_x
 from tpjb_rig.model.reynolds_nb import solve_pad_lcp
 
-# Layout of the float parameter vector (TPJB.kernel_args[0]); indices shared with bearing.py.
+# Layout of the float parameter vector (TPJB.kernel_args.params); indices shared with bearing.py.
 P_R_J, P_C_P, P_C_B, P_R_P, P_T_P, P_L, P_SIGMA, P_VR, P_ROUGH = 0, 1, 2, 3, 4, 5, 6, 7, 8
 P_H_CONTACT_MAX, P_H_FLOW_MIN, P_E_PRIME, P_HARDNESS, P_EBS, P_SOB, P_FRICTION = 9, 10, 11, 12, 13, 14, 15
 P_CX, P_RX, P_GX, P_CZ, P_RZ, P_GZ = 16, 17, 18, 19, 20, 21
 P_A1, P_a1, P_a2, P_a3, P_A2, P_A3, P_a4, P_a5, P_a6, P_D, P_S = 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32
 P_DZ, P_TAPER, P_SHEAR_MOMENT = 33, 34, 35
 N_PARAMS = 36
-# Rows of the per-pad trig table (TPJB.kernel_args[3]): nodes then faces (faces use n_theta-1 columns).
+# Rows of the per-pad trig table (TPJB.kernel_args.trig): nodes then faces (faces use n_theta-1 columns).
 T_COS, T_SIN, T_COSR, T_SINR, T_FCOS, T_FSIN, T_FCOSR, T_FSINR = 0, 1, 2, 3, 4, 5, 6, 7
-# Rows of the per-pad node work table (TPJB.kernel_args[7]).
+# Rows of the per-pad node work table (TPJB.kernel_args.wk).
 W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH, W_FLUX, W_PZ, W_DPZ, W_MN = range(13)
 N_WORK = 13   # row W_MN: per-pad moment of the normal stresses only (film + asperity pressure), N m
-# Columns of diag.
+# Columns of diag (per pad): film-pressure force, asperity force, friction force on the journal, h_min, p_max.
 D_HYDRO, D_ASPERITY, D_FRICTION, D_HMIN, D_PMAX = 0, 1, 2, 3, 4
+N_DIAG = 5
 MAX_ACTIVE_SET_ITER = 200
 
 
@@ -206,7 +207,7 @@ def tpjb_forces(X, Y, Xd, Yd, delta, deltad, omega, mu, params, iparams, padp, t
 
 
 def trig_table(theta_nodes, theta_pivot):
-    """(n_pads, 8, n_theta) cos/sin of theta and theta - theta_p at the nodes and faces (kernel_args[3])."""
+    """(n_pads, 8, n_theta) cos/sin of theta and theta - theta_p at the nodes and faces (kernel_args.trig)."""
     theta_nodes = np.asarray(theta_nodes, dtype=float)
     n_pads, n_theta = theta_nodes.shape
     faces = 0.5 * (theta_nodes[:, 1:] + theta_nodes[:, :-1])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from scipy.integrate import BDF, LSODA, Radau
@@ -162,23 +163,45 @@ class Integrator:
         return self.speed(t) / RPM if self.speed is not None else float("nan")
 
 
-class Stepper:
-    """Blocks of fixed-rate samples from a running integration; speed and unbalance act between blocks.
+# a sample exactly on a revolution boundary counts the new revolution, as its keyphasor mark does: phi / 2 pi of
+# k 2 pi evaluated as omega0 dt + alpha dt^2 / 2 may come out 1 ulp below k
+REV_EPS = 1e-12
+
+
+@runtime_checkable
+class StepperProtocol(Protocol):
+    """What every stepper offers (Stepper, FastStepper, linear_rotor.LinearStepper; docs/INTERFACES.md).
+
+    `advance(n)` hands out the next n fixed-rate samples from time `t`; `set_speed` / `set_unbalance` act from
+    `t`; `state()` and `phase` are the physical state and the shaft angle (rad, [0, 2 pi)) at `t`, so
+    `system.stepper(..., initial_state=st.state(), t0=st.t, phi0=st.phase)` continues the run."""
+
+    t: float
+    speed_rpm: float
+    unbalance: float
+    revolution: int
+
+    def advance(self, n_samples: int): ...
+
+    def set_speed(self, rpm: float, ramp_rpm_per_s: float = 0.0) -> None: ...
+
+    def set_unbalance(self, me: float) -> None: ...
+
+    def state(self) -> np.ndarray: ...
+
+    @property
+    def phase(self) -> float: ...
+
+
+class BlockStepper:
+    """The stepper contract written once over a SpeedProfile-driven system (base of Stepper and FastStepper).
 
     `system` supplies `rhs(t, y, drive)`, `outputs(t, y, drive) -> dict of per-sample arrays`,
-    `check(y) -> reason or None`, the tolerances and `to_rpm`; `drive` holds the speed profile and m_e.
+    `mark_outputs(t, y, drive)`, `check(y) -> reason or None`, `to_physical(y)`, the tolerances `rtol`, `atol`,
+    `min_step`, and `max_step(rpm)`; `drive` holds the speed profile and m_e. An engine provides `_integ` (with
+    `t`, `y`, `max_step`, `n_steps`), `_change_point()`, `_restart_at(t)`, `modal_state()`, `_outputs(ts, ys)`
+    and `advance`.
     """
-
-    def __init__(self, system, y0, speed_rpm: float, unbalance: float, sample_rate: float, t0: float = 0.0,
-                 phi0: float = 0.0, method: str = "scipy-BDF"):
-        self._setup(system, speed_rpm, unbalance, sample_rate, t0, phi0)
-        self._kp_count = 0
-        self._integ = Integrator(lambda t, y: system.rhs(t, y, self.drive), t0, y0, system.rtol, system.atol,
-                                 system.max_step(speed_rpm), method=method, min_step=system.min_step,
-                                 check=system.check, speed=self.drive.profile.omega)
-        self._dense = None                  # dense output of the last step (t_old, t_new, fun)
-        self._marks = []                    # keyphasor marks found but not yet handed out
-        self._restart()
 
     def _setup(self, system, speed_rpm, unbalance, sample_rate, t0, phi0) -> None:
         """State shared by both engines: the system, the drive, the sample grid and counters."""
@@ -193,21 +216,24 @@ class Stepper:
 
     # -- parameters acting between blocks -------------------------------------------------------
     def set_speed(self, rpm: float, ramp_rpm_per_s: float = 0.0) -> None:
-        """Move to `rpm` at `ramp_rpm_per_s` (0: step change) from the current integration time."""
+        """Move to `rpm` at `ramp_rpm_per_s` (0: step change) from the engine's change point."""
         if not rpm > 0.0:
             raise ValueError(f"speed_rpm must be > 0, got {rpm}")
         if ramp_rpm_per_s < 0.0:
             raise ValueError(f"ramp_rpm_per_s must be >= 0, got {ramp_rpm_per_s}")
-        self.drive.profile.set_target(self._integ.t, rpm * RPM, ramp_rpm_per_s * RPM)
-        self._integ.max_step = self.system.max_step(min(rpm, self.speed_rpm))
-        self._restart()
+        t = self._change_point()
+        self.drive.profile.set_target(t, rpm * RPM, ramp_rpm_per_s * RPM)
+        # the step limit is a fraction of a revolution: the faster end of the change has the shorter one
+        self._integ.max_step = self.system.max_step(max(rpm, self.speed_rpm))
+        self._restart_at(t)
 
     def set_unbalance(self, me: float) -> None:
-        """Unbalance m_e (kg m) at the disk from the current integration time."""
+        """Unbalance m_e (kg m) at the disk from the engine's change point."""
         if not me >= 0.0:
             raise ValueError(f"unbalance must be >= 0 kg m, got {me}")
+        t = self._change_point()
         self.drive.unbalance = float(me)
-        self._restart()
+        self._restart_at(t)
 
     # -- state ------------------------------------------------------------------------------------
     @property
@@ -227,57 +253,103 @@ class Stepper:
     def n_steps(self) -> int:
         return self._integ.n_steps
 
+    @property
+    def phase(self) -> float:
+        """Shaft angle (rad, [0, 2 pi)) at the next sample time `t`: pair it with state() to continue a run."""
+        return float(self.drive.profile.phi(self.t) % TWO_PI)
+
     def state(self) -> np.ndarray:
-        """State at the integrator's current time, physical if the system says how (for continuation)."""
-        conv = getattr(self.system, "to_physical", None)
-        return conv(self._integ.y) if conv is not None else self._integ.y.copy()
+        """Physical state at the next sample time `t` (shaft angle `phase`), for continuation."""
+        return self.system.to_physical(self.modal_state())
+
+    # -- output ----------------------------------------------------------------------------------
+    def _sample_times(self, n_samples: int) -> np.ndarray:
+        if n_samples < 1:
+            raise ValueError(f"n_samples must be >= 1, got {n_samples}")
+        return self.t_origin + (self.k_next + np.arange(n_samples)) / self.sample_rate
+
+    def _block(self, ts, ys, mt, mk, my):
+        """SampleBlock of states ys at the sample times ts and keyphasor marks (times mt, counts mk, states my)."""
+        from .blocks import KeyphasorMarks, SampleBlock
+        out = self._outputs(ts, ys)
+        prof = self.drive.profile
+        phi = np.array([prof.phi(t) for t in ts])
+        rev = np.floor(phi / TWO_PI + REV_EPS).astype(np.int64)
+        self.revolution = int(rev[-1])
+        kpo = self.system.mark_outputs(mt, my, self.drive) if len(mt) else None
+        marks = KeyphasorMarks(t=mt, revolution=mk, **kpo) if kpo is not None else KeyphasorMarks.empty()
+        return SampleBlock(t=ts, shaft_angle=np.mod(phi, TWO_PI), revolution=rev,
+                           speed_rpm=np.array([prof.omega(t) for t in ts]) / RPM,
+                           unbalance=np.full(len(ts), self.drive.unbalance), keyphasor=marks, **out)
+
+
+class Stepper(BlockStepper):
+    """Blocks of fixed-rate samples from a running scipy integration; speed and unbalance act between blocks.
+
+    Changes act from the integrator's current time (it may run ahead of the last sample handed out).
+    """
+
+    def __init__(self, system, y0, speed_rpm: float, unbalance: float, sample_rate: float, t0: float = 0.0,
+                 phi0: float = 0.0, method: str = "scipy-BDF"):
+        self._setup(system, speed_rpm, unbalance, sample_rate, t0, phi0)
+        self._integ = Integrator(lambda t, y: system.rhs(t, y, self.drive), t0, y0, system.rtol, system.atol,
+                                 system.max_step(speed_rpm), method=method, min_step=system.min_step,
+                                 check=system.check, speed=self.drive.profile.omega)
+        self._dense = None                  # dense output of the last step (t_old, t_new, fun)
+        self._marks = []                    # keyphasor marks found but not yet handed out
+        self._restart_at(self._integ.t)
+
+    def _change_point(self) -> float:
+        return self._integ.t
+
+    def _restart_at(self, t: float) -> None:
+        self._integ.restart(self.drive.profile.next_breakpoint(t))
+
+    def _outputs(self, ts, ys):
+        return self.system.outputs(ts, ys, self.drive)
 
     def modal_state(self) -> np.ndarray:
-        """Copy of the raw integrated state vector."""
-        return self._integ.y.copy()
+        """Raw integrated state at the next sample time `t` (dense output), for continuation."""
+        ts = np.array([self.t])
+        ys = np.empty((1, len(self._integ.y)))
+        while self._fill(ts, ys, 0) == 0:
+            self._step()
+        return ys[0]
 
     # -- stepping ---------------------------------------------------------------------------------
     def advance(self, n_samples: int):
         """Integrate until the next `n_samples` fixed-rate samples exist; return them as a SampleBlock."""
-        from .blocks import KeyphasorMarks, SampleBlock
-        if n_samples < 1:
-            raise ValueError(f"n_samples must be >= 1, got {n_samples}")
-        ts = self.t_origin + (self.k_next + np.arange(n_samples)) / self.sample_rate
+        ts = self._sample_times(n_samples)
         ys = np.empty((n_samples, len(self._integ.y)))
         done = 0
-        kp_t, kp_k, kp_y = [], [], []
-        t_end = ts[-1]
         while True:
             done = self._fill(ts, ys, done)
             if done == n_samples:
                 break
-            t_old, t_new, dense = self._integ.step()
-            self._dense = (t_old, t_new, dense)
-            mt, mk = self.drive.profile.mark_times(t_old, t_new)
-            if len(mt):
-                kp_t.append(mt)
-                kp_k.append(mk)
-                kp_y.append(np.atleast_2d(dense(mt).T))
-            if t_new >= self._integ.t_bound:
-                self._restart()
+            self._step()
         self.k_next += n_samples
-        out = self.system.outputs(ts, ys, self.drive)
-        phi = np.array([self.drive.profile.phi(t) for t in ts])
-        rev = np.floor(phi / TWO_PI).astype(np.int64)
-        self.revolution = int(rev[-1])
-        # steps may run past the block's last sample: marks found there wait for the next block
-        self._marks.extend(zip(kp_t, kp_k, kp_y))
+        mt, mk, my = self._take_marks(ts[-1])
+        return self._block(ts, ys, mt, mk, my)
+
+    def _step(self) -> None:
+        """One integrator step: keep its dense output and the keyphasor marks inside it."""
+        t_old, t_new, dense = self._integ.step()
+        self._dense = (t_old, t_new, dense)
+        mt, mk = self.drive.profile.mark_times(t_old, t_new)
+        if len(mt):
+            self._marks.append((mt, mk, np.atleast_2d(dense(mt).T)))
+        if t_new >= self._integ.t_bound:
+            self._restart_at(self._integ.t)
+
+    def _take_marks(self, t_end: float):
+        """Marks up to t_end; steps may run past a block's last sample, so later marks wait for the next block."""
+        n = len(self._integ.y)
         mt = np.concatenate([m[0] for m in self._marks]) if self._marks else np.zeros(0)
         mk = np.concatenate([m[1] for m in self._marks]) if self._marks else np.zeros(0, np.int64)
-        my = np.concatenate([m[2] for m in self._marks]) if self._marks else np.zeros((0, len(self._integ.y)))
+        my = np.concatenate([m[2] for m in self._marks]) if self._marks else np.zeros((0, n))
         keep = mt <= t_end
         self._marks = [(mt[~keep], mk[~keep], my[~keep])] if np.any(~keep) else []
-        mt, mk, my = mt[keep], mk[keep], my[keep]
-        kpo = self.system.mark_outputs(mt, my, self.drive) if len(mt) else None
-        marks = KeyphasorMarks(t=mt, revolution=mk, **kpo) if kpo is not None else KeyphasorMarks.empty()
-        return SampleBlock(t=ts, shaft_angle=np.mod(phi, TWO_PI), revolution=rev,
-                           speed_rpm=np.array([self.drive.profile.omega(t) for t in ts]) / RPM,
-                           unbalance=np.full(n_samples, self.drive.unbalance), keyphasor=marks, **out)
+        return mt[keep], mk[keep], my[keep]
 
     def _fill(self, ts, ys, done):
         """Fill samples that the current dense output (or the current point) covers."""
@@ -295,10 +367,6 @@ class Stepper:
                 break
         return done
 
-    def _restart(self):
-        t = self._integ.t
-        self._integ.restart(self.drive.profile.next_breakpoint(t))
-
 
 @dataclass
 class Drive:
@@ -308,11 +376,12 @@ class Drive:
     unbalance: float
 
 
-class FastStepper(Stepper):
+class FastStepper(BlockStepper):
     """Stepper on the numba NDF/BDF integrator (stiff.FastIntegrator): whole blocks per call, no Python per step.
 
-    The system must also provide `nb_rhs`, `nb_check`, `nb_pack() -> p`, `nb_set_drive(p, segment, m_e)` and
-    `check_reason(code, t, y)`. Speed and unbalance changes act exactly at the next sample time.
+    The system must also provide `nb_rhs`, `nb_jac` (or None), `nb_check`, `nb_pack() -> p`,
+    `nb_set_drive(p, segment, m_e)`, `nb_outputs(t, y, drive, p)` and `check_reason(code, t, y)`. Speed and
+    unbalance changes act exactly at the next sample time.
     """
 
     def __init__(self, system, y0, speed_rpm: float, unbalance: float, sample_rate: float, t0: float = 0.0,
@@ -326,8 +395,7 @@ class FastStepper(Stepper):
                                      max_step=system.max_step(speed_rpm), min_step=system.min_step,
                                      check=system.nb_check, check_reason=system.check_reason,
                                      speed=self.drive.profile.omega, on_bound=self._on_bound,
-                                     t_bound=self.drive.profile.next_breakpoint(t0),
-                                     jac=getattr(system, "nb_jac", None))
+                                     t_bound=self.drive.profile.next_breakpoint(t0), jac=system.nb_jac)
 
     def _on_bound(self, t: float) -> float:
         self.system.nb_set_drive(self.p, self.drive.profile.segment(t), self.drive.unbalance)
@@ -348,22 +416,8 @@ class FastStepper(Stepper):
         self.system.nb_set_drive(self.p, self.drive.profile.segment(t), self.drive.unbalance)
         self._integ.restart(self.drive.profile.next_breakpoint(t))
 
-    def set_speed(self, rpm: float, ramp_rpm_per_s: float = 0.0) -> None:
-        if not rpm > 0.0:
-            raise ValueError(f"speed_rpm must be > 0, got {rpm}")
-        if ramp_rpm_per_s < 0.0:
-            raise ValueError(f"ramp_rpm_per_s must be >= 0, got {ramp_rpm_per_s}")
-        t = self._change_point()
-        self.drive.profile.set_target(t, rpm * RPM, ramp_rpm_per_s * RPM)
-        self._integ.max_step = self.system.max_step(max(rpm, self.speed_rpm))
-        self._restart_at(t)
-
-    def set_unbalance(self, me: float) -> None:
-        if not me >= 0.0:
-            raise ValueError(f"unbalance must be >= 0 kg m, got {me}")
-        t = self._change_point()
-        self.drive.unbalance = float(me)
-        self._restart_at(t)
+    def _outputs(self, ts, ys):
+        return self.system.nb_outputs(ts, ys, self.drive, self.p)
 
     def modal_state(self) -> np.ndarray:
         """Raw integrated state at the next sample time `t` (dense output), for continuation."""
@@ -376,37 +430,11 @@ class FastStepper(Stepper):
             return integ.y
         return integ.advance_to([t_next])[0][0]
 
-    def state(self) -> np.ndarray:
-        """State at the next sample time `t` (shaft angle `phase`), physical if the system says how."""
-        y = self.modal_state()
-        conv = getattr(self.system, "to_physical", None)
-        return conv(y) if conv is not None else y
-
-    @property
-    def phase(self) -> float:
-        """Shaft angle (rad, [0, 2 pi)) at the next sample time `t`: pair it with state() to continue a run."""
-        return float(self.drive.profile.phi(self.t) % TWO_PI)
-
-    @property
-    def n_steps(self) -> int:
-        return self._integ.n_steps
-
     def advance(self, n_samples: int):
-        from .blocks import KeyphasorMarks, SampleBlock
-        if n_samples < 1:
-            raise ValueError(f"n_samples must be >= 1, got {n_samples}")
-        ts = self.t_origin + (self.k_next + np.arange(n_samples)) / self.sample_rate
+        """The next `n_samples` fixed-rate samples and the marks since the last block, as a SampleBlock."""
+        ts = self._sample_times(n_samples)
         mt, mk = self.drive.profile.mark_times(self._t_last, ts[-1])
         ys, my = self._integ.advance_to(ts, mt)
         self.k_next += n_samples
         self._t_last = float(ts[-1])
-        nb_out = getattr(self.system, "nb_outputs", None)
-        out = nb_out(ts, ys, self.drive, self.p) if nb_out is not None else self.system.outputs(ts, ys, self.drive)
-        phi = np.array([self.drive.profile.phi(t) for t in ts])
-        rev = np.floor(phi / TWO_PI + 1e-12).astype(np.int64)
-        self.revolution = int(rev[-1])
-        kpo = self.system.mark_outputs(mt, my, self.drive) if len(mt) else None
-        marks = KeyphasorMarks(t=mt, revolution=mk, **kpo) if kpo is not None else KeyphasorMarks.empty()
-        return SampleBlock(t=ts, shaft_angle=np.mod(phi, TWO_PI), revolution=rev,
-                           speed_rpm=np.array([self.drive.profile.omega(t) for t in ts]) / RPM,
-                           unbalance=np.full(n_samples, self.drive.unbalance), keyphasor=marks, **out)
+        return self._block(ts, ys, mt, mk, my)

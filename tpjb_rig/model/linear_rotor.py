@@ -102,7 +102,7 @@ class LinearRotorSystem:
 
 
 class LinearStepper:
-    """Exact sampled stepping of x' = A x + B f(t) with f = gravity + rotating unbalance."""
+    """Exact sampled stepping of x' = A x + B f(t) with f = gravity + rotating unbalance (integrate.StepperProtocol)."""
 
     def __init__(self, system: LinearRotorSystem, speed_rpm: float, unbalance: float, sample_rate: float,
                  initial_state=None, t0: float = 0.0, phi0: float = 0.0):
@@ -154,8 +154,13 @@ class LinearStepper:
         self.unbalance = float(unbalance)
 
     def state(self) -> np.ndarray:
-        """Copy of the state [q, q']."""
+        """Copy of the state [q, q'] at the next sample time `t`."""
         return self.x.copy()
+
+    @property
+    def phase(self) -> float:
+        """Shaft angle (rad, [0, 2 pi)) at the next sample time `t` (integrate.StepperProtocol)."""
+        return float(self.phi % TWO_PI)
 
     def _unbalance_step(self, omega: float, tau: float, phi_mat: np.ndarray) -> np.ndarray:
         """Exact response over tau to f = Re(F e^{i(phi0 + omega s)}) for unit phase: (iwI - A)^-1 (e^{iw tau} - e^{A tau}) B F."""

@@ -13,39 +13,10 @@ import numpy as np
 
 from ..errors import ConfigError, SolverError
 from .blocks import SampleBlock
+from .bearing_nb import D_ASPERITY, D_FRICTION, D_HMIN, D_HYDRO, N_DIAG
 from .integrate import RPM, FastStepper, Stepper
+from .layout import StateLayout
 from .params import Config, load_config
-
-
-@dataclass(frozen=True)
-class StateLayout:
-    """Which slice of y is which DOF: [q (n_q), q_dot (n_q), delta (2, n_pads), delta_dot (2, n_pads)]."""
-
-    n_q: int
-    n_pads: int       # pads per bearing with a tilt DOF (0 when pads are locked)
-    n_bearings: int = 2
-
-    @property
-    def q(self) -> slice:
-        return slice(0, self.n_q)
-
-    @property
-    def qd(self) -> slice:
-        return slice(self.n_q, 2 * self.n_q)
-
-    @property
-    def delta(self) -> slice:
-        a = 2 * self.n_q
-        return slice(a, a + self.n_bearings * self.n_pads)
-
-    @property
-    def delta_dot(self) -> slice:
-        a = 2 * self.n_q + self.n_bearings * self.n_pads
-        return slice(a, a + self.n_bearings * self.n_pads)
-
-    @property
-    def size(self) -> int:
-        return 2 * self.n_q + 2 * self.n_bearings * self.n_pads
 
 
 @dataclass
@@ -197,7 +168,13 @@ class RotorBearingSystem:
         return natural_frequencies(self.rotor, K_support=support_stiffness, n=n)
 
     def layout(self, basis) -> StateLayout:
+        """Layout of the integrated modal state [q, q', delta, delta'] in this basis (no tilts if pads are locked)."""
         return StateLayout(n_q=basis.Phi.shape[1], n_pads=0 if self.locked else self.n_pads)
+
+    @property
+    def physical_layout(self) -> StateLayout:
+        """Layout of the physical state [U, U', delta, delta'] that steppers hand out and take in."""
+        return StateLayout.physical(self.rotor.n_dof, self.n_pads)
 
     def _dofs_Y(self):
         return self.rotor.dofs("Y")
@@ -282,6 +259,7 @@ class _Dynamics:
         self.s, self.basis, self.mu, self.eq = system, basis, mu, eq
         self.bearing = system.bearing
         self.lay = system.layout(basis)
+        self.phys = system.physical_layout
         self.np = system.n_pads
         self.Jr = np.asarray(basis.journal_rows, float)          # (2, 2, n_q)
         self.Dr = np.asarray(basis.disk_rows, float)             # (2, n_q)
@@ -353,25 +331,29 @@ class _Dynamics:
 
     def to_physical(self, y: np.ndarray) -> np.ndarray:
         """[U (n_dof), U_dot (n_dof), delta (2 n_pads), delta_dot (2 n_pads)] from a modal state."""
-        Phi = self.basis.Phi
-        d = y[self.lay.delta] if self.lay.n_pads else np.zeros(2 * self.np)
-        dd = y[self.lay.delta_dot] if self.lay.n_pads else np.zeros(2 * self.np)
-        return np.concatenate([self.U_eq + Phi @ y[self.lay.q], Phi @ y[self.lay.qd], d, dd])
+        Phi, lay, phys = self.basis.Phi, self.lay, self.phys
+        x = np.zeros(phys.size)
+        x[phys.q] = self.U_eq + Phi @ y[lay.q]
+        x[phys.qd] = Phi @ y[lay.qd]
+        if lay.n_pads:
+            x[phys.delta] = y[lay.delta]
+            x[phys.delta_dot] = y[lay.delta_dot]
+        return x
 
     def from_physical(self, x: np.ndarray) -> np.ndarray:
         """Mass-weighted projection of a physical state onto this basis (continuation across speeds)."""
         Phi, M = self.basis.Phi, self.s.rotor.M()
-        n = Phi.shape[0]
-        if x.shape != (2 * n + 4 * self.np,):
-            raise ValueError(f"initial_state has shape {x.shape}, expected ({2 * n + 4 * self.np},) "
+        lay, phys = self.lay, self.phys
+        if x.shape != (phys.size,):
+            raise ValueError(f"initial_state has shape {x.shape}, expected ({phys.size},) "
                              "[U, U_dot, delta, delta_dot] as returned by Stepper.state()")
         P = np.linalg.solve(Phi.T @ M @ Phi, Phi.T @ M)
-        y = np.zeros(self.lay.size)
-        y[self.lay.q] = P @ (x[:n] - self.U_eq)
-        y[self.lay.qd] = P @ x[n:2 * n]
-        if self.lay.n_pads:
-            y[self.lay.delta] = x[2 * n:2 * n + 2 * self.np]
-            y[self.lay.delta_dot] = x[2 * n + 2 * self.np:]
+        y = np.zeros(lay.size)
+        y[lay.q] = P @ (x[phys.q] - self.U_eq)
+        y[lay.qd] = P @ x[phys.qd]
+        if lay.n_pads:
+            y[lay.delta] = x[phys.delta]
+            y[lay.delta_dot] = x[phys.delta_dot]
         return y
 
     # -- equations of motion (Eqs 5-7) ---------------------------------------------------------
@@ -429,7 +411,7 @@ class _Dynamics:
             dd = ys[:, lay.delta_dot].reshape(n, 2, npd)
         else:
             d = dd = np.zeros((n, 2, npd))
-        diag = np.empty((n, 2, npd, 5))
+        diag = np.empty((n, 2, npd, N_DIAG))
         F = np.empty((n, 2, 2))
         for i in range(n):
             w = drive.profile.omega(t[i])
@@ -438,9 +420,7 @@ class _Dynamics:
                                                         journal_vel[i, b, 1], d[i, b], dd[i, b], w, self.mu)
                 F[i, b] = (F_X, F_Y)
                 diag[i, b] = dg
-        return dict(journal=journal, journal_vel=journal_vel, disk=disk, disk_vel=disk_vel, pad_tilt=d,
-                    hydro_force=diag[..., 0], asperity_force=diag[..., 1], friction_force=diag[..., 2],
-                    h_min=diag[..., 3], bearing_force=F)
+        return _sample_outputs(journal, journal_vel, disk, disk_vel, d, diag, F)
 
     def nb_outputs(self, t, ys, drive, p):
         """outputs() computed in numba (system_nb.outputs) with the stepper's packed vector p."""
@@ -448,12 +428,10 @@ class _Dynamics:
         n, npd = len(t), self.np
         journal, journal_vel = np.empty((n, 2, 2)), np.empty((n, 2, 2))
         disk, disk_vel = np.empty((n, 2)), np.empty((n, 2))
-        tilt, diag, F = np.empty((n, 2, npd)), np.empty((n, 2, npd, 5)), np.empty((n, 2, 2))
+        tilt, diag, F = np.empty((n, 2, npd)), np.empty((n, 2, npd, N_DIAG)), np.empty((n, 2, 2))
         omegas = np.array([drive.profile.omega(x) for x in t])
         system_nb.outputs(np.ascontiguousarray(ys), omegas, p, journal, journal_vel, disk, disk_vel, tilt, diag, F)
-        return dict(journal=journal, journal_vel=journal_vel, disk=disk, disk_vel=disk_vel, pad_tilt=tilt,
-                    hydro_force=diag[..., 0], asperity_force=diag[..., 1], friction_force=diag[..., 2],
-                    h_min=diag[..., 3], bearing_force=F)
+        return _sample_outputs(journal, journal_vel, disk, disk_vel, tilt, diag, F)
 
     def mark_outputs(self, t, ys, drive):
         lay = self.lay
@@ -462,3 +440,10 @@ class _Dynamics:
                     journal=self.J0 + np.einsum("bkq,nq->nbk", self.Jr, q),
                     journal_vel=np.einsum("bkq,nq->nbk", self.Jr, qd),
                     disk=self.D0 + q @ self.Dr.T, disk_vel=qd @ self.Dr.T)
+
+
+def _sample_outputs(journal, journal_vel, disk, disk_vel, pad_tilt, diag, F) -> dict:
+    """SampleBlock fields of one block; diag[..., c] per pad in the TPJB diagnostic columns (bearing.D_*)."""
+    return dict(journal=journal, journal_vel=journal_vel, disk=disk, disk_vel=disk_vel, pad_tilt=pad_tilt,
+                hydro_force=diag[..., D_HYDRO], asperity_force=diag[..., D_ASPERITY],
+                friction_force=diag[..., D_FRICTION], h_min=diag[..., D_HMIN], bearing_force=F)

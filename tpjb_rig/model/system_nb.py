@@ -19,7 +19,8 @@ H_NQ, H_NPD, H_NPADS, H_NTH, H_NZ = 0, 1, 2, 3, 4        # n_q, tilt DOFs per be
 H_W0, H_ALPHA, H_T0, H_PHI0, H_ME = 5, 6, 7, 8, 9          # omega0, alpha, t0, phi0 of the segment; m_e
 H_JPAD, H_LIMIT = 10, 11                                   # pad inertia J; journal radius limit (check)
 H_NUNK = 12
-H_OFF = 13                                                 # first offset slot
+H_DELTA, H_DELTA_DOT = 13, 14                              # first index of delta, delta' in y (StateLayout)
+H_OFF = 15                                                 # first offset slot
 # names of the arrays, in order; their offsets and sizes follow the header
 ARRAYS = ("Minv", "G", "K", "Kst", "Qg", "Qst", "Jr", "Dr", "J0", "D0", "mu", "params", "padp", "trig", "wz",
           "cav0", "cav1", "ab", "ph0", "ph1", "wk", "F", "M", "diag", "Fpad", "dl", "dld", "Q", "memo")
@@ -60,23 +61,24 @@ I_MEMO = IDX['memo']
 def pack(dyn) -> np.ndarray:
     """Float64 parameter vector of a system._Dynamics (basis, statics, bearing geometry, work arrays)."""
     b = dyn.bearing
-    (params, ip, padp, trig, wz, cav, ab, ph, wk) = b.kernel_args
+    ka = b.kernel_args
     n_pads = b.n_pads
     mu = b._mu_array(dyn.mu, out=np.zeros((n_pads, b.n_theta)))
     arrays = {
         "Minv": dyn.Minv, "G": dyn.G, "K": dyn.K, "Kst": dyn.Kst, "Qg": dyn.Qg, "Qst": dyn.Qst, "Jr": dyn.Jr,
-        "Dr": dyn.Dr, "J0": dyn.J0, "D0": dyn.D0, "mu": mu, "params": params, "padp": padp, "trig": trig, "wz": wz,
-        "cav0": np.zeros(cav.shape), "cav1": np.zeros(cav.shape), "ab": np.zeros(ab.shape),
-        "ph0": np.zeros(ph.shape), "ph1": np.zeros(ph.shape), "wk": np.zeros(wk.shape), "F": np.zeros(2),
-        "M": np.zeros(n_pads), "diag": np.zeros((n_pads, 5)), "Fpad": np.zeros((n_pads, 2)),
+        "Dr": dyn.Dr, "J0": dyn.J0, "D0": dyn.D0, "mu": mu, "params": ka.params, "padp": ka.padp, "trig": ka.trig,
+        "wz": ka.wz, "cav0": np.zeros(ka.cav.shape), "cav1": np.zeros(ka.cav.shape), "ab": np.zeros(ka.ab.shape),
+        "ph0": np.zeros(ka.ph.shape), "ph1": np.zeros(ka.ph.shape), "wk": np.zeros(ka.wk.shape), "F": np.zeros(2),
+        "M": np.zeros(n_pads), "diag": np.zeros((n_pads, bearing_nb.N_DIAG)), "Fpad": np.zeros((n_pads, 2)),
         "dl": np.zeros(n_pads), "dld": np.zeros(n_pads), "Q": np.zeros(dyn.lay.n_q),
         # last bearing call: [valid, X, Y, X', Y', omega, delta (n), delta' (n) | F (2), M (n), Fpad (2n), diag (5n)]
-        "memo": np.zeros(6 + 2 * n_pads + 2 + n_pads + 2 * n_pads + 5 * n_pads),
+        "memo": np.zeros(6 + 2 * n_pads + 2 + n_pads + 2 * n_pads + bearing_nb.N_DIAG * n_pads),
     }
     head = np.zeros(N_HEAD)
     head[H_NQ], head[H_NPD], head[H_NPADS] = dyn.lay.n_q, dyn.lay.n_pads, n_pads
-    head[H_NTH], head[H_NZ], head[H_NUNK] = ip[1], ip[2], cav.shape[1]
+    head[H_NTH], head[H_NZ], head[H_NUNK] = ka.iparams[1], ka.iparams[2], ka.cav.shape[1]
     head[H_JPAD], head[H_LIMIT] = dyn.J_pad, dyn.limit
+    head[H_DELTA], head[H_DELTA_DOT] = dyn.lay.delta.start, dyn.lay.delta_dot.start
     chunks, off = [head], N_HEAD
     for name in ARRAYS:
         a = np.ascontiguousarray(arrays[name], dtype=np.float64).ravel()
@@ -113,9 +115,11 @@ def _journal(b, y, p, dl, dld):
         Y += Jr[b, 1, j] * y[j]
         Xd += Jr[b, 0, j] * y[nq + j]
         Yd += Jr[b, 1, j] * y[nq + j]
+    i_d = int(p[H_DELTA]) + b * npd
+    i_dd = int(p[H_DELTA_DOT]) + b * npd
     for k in range(dl.size):
-        dl[k] = y[2 * nq + b * npd + k] if npd > 0 else 0.0
-        dld[k] = y[2 * nq + 2 * npd + b * npd + k] if npd > 0 else 0.0
+        dl[k] = y[i_d + k] if npd > 0 else 0.0
+        dld[k] = y[i_dd + k] if npd > 0 else 0.0
     return X, Y, Xd, Yd
 
 
@@ -136,7 +140,7 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
     # previous result (differences of 1e-12 C_p: far below the integrator's tolerances)
     memo = _view(p, I_MEMO)
     key_n = 6 + 2 * n_pads
-    diag = _view(p, I_DIAG).reshape((n_pads, 5))
+    diag = _view(p, I_DIAG).reshape((n_pads, bearing_nb.N_DIAG))
     params = _view(p, I_PARAMS)
     sx = MEMO_RTOL * params[bearing_nb.P_C_P]                     # position scale: the pad clearance
     sv = sx * max(abs(w), 1.0)
@@ -156,8 +160,8 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
         for k in range(n_pads):
             M[k] = memo[o + k]
             Fpad[k, 0], Fpad[k, 1] = memo[o + n_pads + 2 * k], memo[o + n_pads + 2 * k + 1]
-            for c in range(5):
-                diag[k, c] = memo[o + 3 * n_pads + 5 * k + c]
+            for c in range(bearing_nb.N_DIAG):
+                diag[k, c] = memo[o + 3 * n_pads + bearing_nb.N_DIAG * k + c]
         return
     ab = _view(p, I_AB)
     cav = _view(p, I_CAV0 if b == 0 else I_CAV1).reshape((n_pads, nunk))
@@ -176,8 +180,8 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
         memo[6 + n_pads + k] = dld[k]
         memo[o + k] = M[k]
         memo[o + n_pads + 2 * k], memo[o + n_pads + 2 * k + 1] = Fpad[k, 0], Fpad[k, 1]
-        for c in range(5):
-            memo[o + 3 * n_pads + 5 * k + c] = diag[k, c]
+        for c in range(bearing_nb.N_DIAG):
+            memo[o + 3 * n_pads + bearing_nb.N_DIAG * k + c] = diag[k, c]
 
 
 @njit(cache=True)
@@ -224,7 +228,7 @@ def rhs(t, y, p, out):
         for i in range(nq):
             Q[i] += Jr[b, 0, i] * F[0] + Jr[b, 1, i] * F[1]
         if npd > 0:
-            a1 = 2 * nq + 2 * npd + b * npd
+            a1 = int(p[H_DELTA_DOT]) + b * npd
             for k in range(n_pads):
                 out[a1 + k] = M[k] / p[H_JPAD]
     for i in range(nq):
@@ -233,8 +237,10 @@ def rhs(t, y, p, out):
         for j in range(nq):
             s += Minv[i, j] * Q[j]
         out[nq + i] = s
+    i_d = int(p[H_DELTA])
+    i_dd = int(p[H_DELTA_DOT])
     for k in range(2 * npd):
-        out[2 * nq + k] = y[2 * nq + 2 * npd + k]
+        out[i_d + k] = y[i_dd + k]
 
 
 @njit(cache=True)
@@ -262,7 +268,7 @@ def outputs(ys, omegas, p, journal, journal_vel, disk, disk_vel, tilt, diag, for
     D0 = _view(p, I_D0)
     F = _view(p, I_F)
     M = _view(p, I_M)
-    dg = _view(p, I_DIAG).reshape((n_pads, 5))
+    dg = _view(p, I_DIAG).reshape((n_pads, bearing_nb.N_DIAG))
     Fpad = _view(p, I_FPAD).reshape((n_pads, 2))
     dl = _view(p, I_DL)
     dld = _view(p, I_DLD)
@@ -285,7 +291,7 @@ def outputs(ys, omegas, p, journal, journal_vel, disk, disk_vel, tilt, diag, for
             _bearing_eval(b, X, Y, Xd, Yd, dl, dld, omegas[n], p, F, M, Fpad)
             force[n, b, 0], force[n, b, 1] = F[0], F[1]
             for k in range(n_pads):
-                for c in range(5):
+                for c in range(bearing_nb.N_DIAG):
                     diag[n, b, k, c] = dg[k, c]
 
 
@@ -324,8 +330,10 @@ def jac(t, y, p, f, J):
         for j in range(nq):
             dQ[i, j] = -K[i, j] - wd * Kst[i, j]
             dQ[i, nq + j] = -w * G[i, j]
+    i_d = int(p[H_DELTA])
+    i_dd = int(p[H_DELTA_DOT])
     for k in range(2 * npd):
-        J[2 * nq + k, 2 * nq + 2 * npd + k] = 1.0
+        J[i_d + k, i_dd + k] = 1.0
     F0 = np.empty(2)
     M0 = np.empty(n_pads)
     P0 = np.empty((n_pads, 2))
@@ -359,7 +367,7 @@ def jac(t, y, p, f, J):
                 dQ[i, nq + j] += s_v
         if npd == 0:
             continue
-        r0 = 2 * nq + 2 * npd + b * npd          # rows of this bearing's tilt accelerations
+        r0 = i_dd + b * npd                      # rows of this bearing's tilt accelerations
         for k in range(n_pads):
             for j in range(nq):
                 J[r0 + k, j] = (dM[k, 0] * Jr[b, 0, j] + dM[k, 1] * Jr[b, 1, j]) / p[H_JPAD]
@@ -377,7 +385,7 @@ def jac(t, y, p, f, J):
                     dl[k] -= h
                 else:
                     dld[k] -= h
-            c0 = (2 * nq if mode == 0 else 2 * nq + 2 * npd) + b * npd
+            c0 = (i_d if mode == 0 else i_dd) + b * npd
             for k in range(n_pads):
                 gx = (P1[k, 0] - P0[k, 0]) / h
                 gy = (P1[k, 1] - P0[k, 1]) / h
