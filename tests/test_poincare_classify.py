@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from tpjb_rig.analysis.classify import classify_poincare, closed_curve_test, lyapunov_benettin, zero_one_test
+from tpjb_rig.analysis.classify import classify_poincare, closed_curve_test, zero_one_test
+from tpjb_rig.analysis.lyapunov import lyapunov_benettin
 from tpjb_rig.analysis.poincare import detect_period, poincare_section, section_times
 
 

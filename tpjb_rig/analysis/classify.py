@@ -1,4 +1,4 @@
-"""Motion classifier on Poincare samples: P1..P12, quasi-periodic, chaotic (0-1 test, Benettin Lyapunov exponent).
+"""Motion classifier on Poincare samples: P1..P12, quasi-periodic, chaotic (0-1 test; Lyapunov exponent from lyapunov.py).
 
 Recipes: condition-monitoring.md Sec 5 items 2, 4, 5; Gottwald & Melbourne, SIAM J. Appl. Dyn. Syst. 8 (2009) 129;
 Benettin et al., Meccanica 15 (1980) 9.
@@ -7,11 +7,10 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
-from .poincare import MAX_PERIOD, _as_points, attractor_size, detect_period
+from .poincare import MAX_PERIOD, as_points, attractor_size, detect_period
 
 K_CHAOS = 0.5           # K above this: chaotic (0-1 test decision boundary, as ChaosTools.testchaos01)
 LLE_TOL = 0.01          # per revolution: exponents within +-LLE_TOL are "zero" (finite-time estimates)
@@ -62,55 +61,6 @@ def zero_one_test(series, n_c: int = 100, c_range: tuple[float, float] = (np.pi 
     return float(np.median(K_c))
 
 
-@dataclass
-class LyapunovResult:
-    lle: float               # largest Lyapunov exponent, 1 / (unit of dt)
-    running: np.ndarray      # (n_renorm,) running estimate after each renormalisation (convergence check)
-    n_renorm: int
-    dt_renorm: float
-
-
-def lyapunov_benettin(step: Callable[[np.ndarray, float], np.ndarray], x0, d0: float = 1e-8,
-                      n_renorm: int = 1000, dt_renorm: float = 1.0, n_transient: int = 0,
-                      norm_indices=None, seed: int = 0) -> LyapunovResult:
-    """Largest Lyapunov exponent from two nearby trajectories with renormalisation (Benettin 1980).
-
-    step(state, dt) -> state is any propagator (a map: dt = 1 per iteration; a flow: an integrator; the rotor
-    model's stepper). After n_transient steps on the reference, a partner starts at distance d0 in a random
-    direction; every dt_renorm the separation d is measured over `norm_indices` (default: all components;
-    e.g. leave out a forcing-phase coordinate), ln(d/d0) is accumulated and the partner is pulled back to
-    distance d0 along the separation. lle = sum ln(d/d0) / (n_renorm dt_renorm).
-    d0 must be small against the attractor but large against the propagator's error (1e-8 relative suits
-    double precision maps and integrators at rtol ~1e-10).
-    """
-    x = np.array(x0, dtype=float)
-    if not d0 > 0 or not n_renorm >= 1 or not dt_renorm > 0 or n_transient < 0:
-        raise ValueError(f"d0 = {d0}, n_renorm = {n_renorm}, dt_renorm = {dt_renorm}, n_transient = "
-                         f"{n_transient}: need d0 > 0, n_renorm >= 1, dt_renorm > 0, n_transient >= 0")
-    idx = np.arange(x.size) if norm_indices is None else np.asarray(norm_indices, dtype=int)
-    for _ in range(n_transient):
-        x = np.asarray(step(x, dt_renorm), dtype=float)
-    u = np.random.default_rng(seed).standard_normal(len(idx))
-    y = x.copy()
-    y[idx] += d0 * u / np.linalg.norm(u)
-    log_sum, running = 0.0, np.zeros(n_renorm)
-    for k in range(n_renorm):
-        x = np.asarray(step(x, dt_renorm), dtype=float)
-        y = np.asarray(step(y, dt_renorm), dtype=float)
-        sep = (y - x)[idx]
-        d = float(np.linalg.norm(sep))
-        if not np.isfinite(d) or not np.all(np.isfinite(x)):
-            raise ValueError(f"Benettin: trajectory not finite after {k + 1} renormalisations")
-        if d == 0.0:
-            raise ValueError(f"Benettin: trajectories merged after {k + 1} renormalisations (d0 = {d0} too small "
-                             "for the propagator's precision, or a superstable orbit)")
-        log_sum += np.log(d / d0)
-        running[k] = log_sum / ((k + 1) * dt_renorm)
-        y = x.copy()
-        y[idx] += sep * (d0 / d)
-    return LyapunovResult(float(running[-1]), running, n_renorm, dt_renorm)
-
-
 def closed_curve_test(points) -> dict:
     """Do 2-D Poincare points lie on a smooth closed curve traversed by a circle rotation (quasi-periodic)?
 
@@ -121,7 +71,7 @@ def closed_curve_test(points) -> dict:
     Returns {"closed_curve": bool, "gap_cover": fraction covered by the 3 commonest steps,
     "radius_jump": max radius jump / mean radius, "rotation_number": mean angle advance / 2 pi in [0, 1)}.
     """
-    p = _as_points(points)
+    p = as_points(points)
     if p.shape[1] < 2 or len(p) < MIN_POINTS_CURVE:
         return {"closed_curve": False, "gap_cover": 0.0, "radius_jump": np.inf, "rotation_number": np.nan}
     q = p - p.mean(axis=0)
@@ -163,12 +113,12 @@ def classify_poincare(points, tol_rel: float = 1e-3, max_period: int = MAX_PERIO
     3. 0-1 test K on the first principal component (needs >= 100 points; else nan).
     4. Points on a smooth closed curve (closed_curve_test, 2-D or more) -> "quasi-periodic".
     5. Otherwise chaotic if the evidence says so: with `lyapunov` (largest exponent per revolution, e.g. from
-       lyapunov_benettin on the model) chaotic iff lyapunov > lle_tol, regular if it is <= lle_tol; without it
+       lyapunov.model_lyapunov) chaotic iff lyapunov > lle_tol, regular if it is <= lle_tol; without it
        chaotic iff K >= k_chaos. Regular, aperiodic motion -> "quasi-periodic".
        Too few points for the 0-1 test and no exponent -> "unknown".
     scale: peak-to-peak size of the full orbit (recommended, see detect_period); default the point extent.
     """
-    p = _as_points(points)
+    p = as_points(points)
     pr = detect_period(p, tol_rel, max_period, scale)
     size = attractor_size(p) if scale is None else float(scale)
     details = {"tolerance": pr.tolerance, "size": size, "n_points": len(p),

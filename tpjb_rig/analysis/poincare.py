@@ -83,7 +83,8 @@ class PeriodResult:
     residual: np.ndarray  # (max_period,) max_k |P_{k+n} - P_k| / tolerance for n = 1..max_period (inf: too short)
 
 
-def _as_points(points) -> np.ndarray:
+def as_points(points) -> np.ndarray:
+    """Poincare points as a finite (N, d) float array (a 1-D sequence becomes (N, 1))."""
     p = np.asarray(points, dtype=float)
     if p.ndim == 1:
         p = p[:, None]
@@ -102,7 +103,7 @@ def detect_period(points, tol_rel: float = 1e-3, max_period: int = MAX_PERIOD, s
     a P1 point with noise is judged against the motion and not against its own scatter) or, if None, the
     extent of the point set. At least MIN_REPEATS * n points are needed to claim period n.
     """
-    p = _as_points(points)
+    p = as_points(points)
     if not 0.0 < tol_rel < 1.0:
         raise ValueError(f"tol_rel = {tol_rel}: allowed 0 < tol_rel < 1")
     if not 1 <= max_period <= 64:
