@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 
 from tpjb_rig.model.params import load_config  # noqa: E402
 from tpjb_rig.model.system import RotorBearingSystem  # noqa: E402
-from tpjb_rig.model import system_nb  # noqa: E402
+from tpjb_rig.model import kernels, system_nb  # noqa: E402
 
 UNBALANCE = 0.0346
 
@@ -87,13 +87,21 @@ def rhs_cost(sysm: RotorBearingSystem, speed: float, n: int = 300) -> dict:
             "max_rel_difference": dev}
 
 
-def _reference_dynamics(dyn):
-    """A copy of the dynamics whose bearing calls go to the plain-numpy reference."""
-    import copy
-    ref = copy.copy(dyn)
-    ref.bearing = copy.copy(dyn.bearing)
-    ref.bearing.evaluate = dyn.bearing.evaluate_reference
-    return ref
+class _reference_dynamics:
+    """The dynamics with every call on the plain-numpy references (each method runs under kernels.use("numpy"))."""
+
+    def __init__(self, dyn):
+        self._dyn = dyn
+
+    def __getattr__(self, name):
+        attr = getattr(self._dyn, name)
+        if not callable(attr):
+            return attr
+
+        def on_numpy(*args, **kwargs):
+            with kernels.use("numpy"):
+                return attr(*args, **kwargs)
+        return on_numpy
 
 
 RUNUP_FROM_RPM = 2100.0   # the rubbing branch near the first critical is reached by a run-up (it is bistable)

@@ -1,10 +1,8 @@
 """The numba rhs of Eqs 5-7 equals the plain-numpy one (numpy bearing reference, Python rotor algebra)."""
-import copy
-
 import numpy as np
 import pytest
 
-from tpjb_rig.model import system_nb
+from tpjb_rig.model import kernels, system_nb
 from tpjb_rig.model.system import RotorBearingSystem
 
 
@@ -15,9 +13,6 @@ def test_numba_rhs_equals_numpy_reference_on_an_orbit(surface):
     st = s.stepper(9000.0, 0.0346, 10000.0)
     st.advance(150)
     dyn = st.dynamics
-    ref = copy.copy(dyn)
-    ref.bearing = copy.copy(dyn.bearing)
-    ref.bearing.evaluate = dyn.bearing.evaluate_reference     # plain numpy bearing
     p = system_nb.pack(dyn)
     rng = np.random.default_rng(7)
     y0, t = st.modal_state(), st._integ.t
@@ -26,7 +21,8 @@ def test_numba_rhs_equals_numpy_reference_on_an_orbit(surface):
         system_nb.set_drive(p, st.drive.profile.segment(t), 0.0346 * (1 + k))
         st.drive.unbalance = 0.0346 * (1 + k)
         y = y0 * (1 + 0.05 * rng.standard_normal(y0.size))
-        expect = ref.rhs(t + 1e-4, y, st.drive)
+        with kernels.use("numpy"):                             # plain numpy bearing
+            expect = dyn.rhs(t + 1e-4, y, st.drive)
         got = np.zeros_like(y)
         system_nb.rhs(t + 1e-4, y, p, got)
         scale = np.abs(expect).max()
@@ -103,16 +99,15 @@ def test_symmetric_state_reuses_the_left_bearing_and_still_equals_the_reference(
     system_nb.set_drive(p, st.drive.profile.segment(t), st.drive.unbalance)
     got = np.zeros_like(y)
     system_nb.rhs(t, y, p, got)
-    ref = copy.copy(dyn)
-    ref.bearing = copy.copy(dyn.bearing)
-    ref.bearing.evaluate = dyn.bearing.evaluate_reference
-    expect = ref.rhs(t, y, st.drive)
+    with kernels.use("numpy"):
+        expect = dyn.rhs(t, y, st.drive)
     assert np.max(np.abs(got - expect)) <= 1e-10 * np.abs(expect).max()
     # a state that is not symmetric is evaluated bearing by bearing (no reuse)
     y2 = y.copy()
     y2[lay.delta.start + dl.shape[1]] += 1e-6
     got2 = np.zeros_like(y)
     system_nb.rhs(t, y2, p, got2)
-    expect2 = ref.rhs(t, y2, st.drive)
+    with kernels.use("numpy"):
+        expect2 = dyn.rhs(t, y2, st.drive)
     assert np.max(np.abs(got2 - expect2)) <= 1e-10 * np.abs(expect2).max()
     assert np.max(np.abs(got2 - got)) > 1e-6 * np.abs(got).max()

@@ -1,4 +1,4 @@
-"""Motion classifier on Poincare samples: P1..P12, quasi-periodic, chaotic (0-1 test; Lyapunov exponent from lyapunov.py).
+"""Motion classifier on Poincare samples: P1..P12, quasi-periodic, chaotic (0-1 test; Lyapunov exponent: lyapunov.py).
 
 Recipes: condition-monitoring.md Sec 5 items 2, 4, 5; Gottwald & Melbourne, SIAM J. Appl. Dyn. Syst. 8 (2009) 129;
 Benettin et al., Meccanica 15 (1980) 9.

@@ -12,8 +12,23 @@ import numpy as np
 from scipy import optimize
 
 from tpjb_rig.errors import ConfigError, SolverError
-from tpjb_rig.model import bearing_nb as nb
-from tpjb_rig.model import contact, film, reynolds, reynolds_nb
+from tpjb_rig.model import contact, film, kernels, reynolds
+
+# Layout of the float parameter vector (TPJB.kernel_args.params); shared with the kernel bearing_nb.
+P_R_J, P_C_P, P_C_B, P_R_P, P_T_P, P_L, P_SIGMA, P_VR, P_ROUGH = 0, 1, 2, 3, 4, 5, 6, 7, 8
+P_H_CONTACT_MAX, P_H_FLOW_MIN, P_E_PRIME, P_HARDNESS, P_EBS, P_SOB, P_FRICTION = 9, 10, 11, 12, 13, 14, 15
+P_CX, P_RX, P_GX, P_CZ, P_RZ, P_GZ = 16, 17, 18, 19, 20, 21
+P_A1, P_a1, P_a2, P_a3, P_A2, P_A3, P_a4, P_a5, P_a6, P_D, P_S = 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32
+P_DZ, P_TAPER, P_SHEAR_MOMENT = 33, 34, 35
+N_PARAMS = 36
+# Rows of the per-pad trig table (TPJB.kernel_args.trig): nodes then faces (faces use n_theta-1 columns).
+T_COS, T_SIN, T_COSR, T_SINR, T_FCOS, T_FSIN, T_FCOSR, T_FSINR = 0, 1, 2, 3, 4, 5, 6, 7
+# Rows of the per-pad node work table (TPJB.kernel_args.wk).
+W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH, W_FLUX, W_PZ, W_DPZ, W_MN = range(13)
+N_WORK = 13   # row W_MN: per-pad moment of the normal stresses only (film + asperity pressure), N m
+# Columns of diag (per pad): film-pressure force, asperity force, friction force on the journal, h_min, p_max.
+D_HYDRO, D_ASPERITY, D_FRICTION, D_HMIN, D_PMAX = 0, 1, 2, 3, 4
+N_DIAG = 5
 
 SURFACE_FIELDS = ("model", "sigma_journal", "sigma_pad", "gamma", "eta_beta_sigma", "sigma_star_over_beta",
                   "E_prime", "hardness", "friction_coefficient", "H_contact_max", "H_flow_min")
@@ -175,35 +190,35 @@ class TPJB:
 
     def _pack(self):
         """Pack geometry, surface constants and work arrays for the kernel (kernel_args)."""
-        p = np.zeros(nb.N_PARAMS)
+        p = np.zeros(N_PARAMS)
         pc = self.pc
-        p[nb.P_R_J], p[nb.P_C_P], p[nb.P_C_B] = self.R_j, self.C_p, self.C_b
-        p[nb.P_R_P], p[nb.P_T_P] = self.R_p, self.t_p
-        p[nb.P_L], p[nb.P_SIGMA], p[nb.P_VR], p[nb.P_ROUGH] = self.L, self.sigma, self.Vr_diff, float(self.rough)
-        p[nb.P_H_CONTACT_MAX], p[nb.P_H_FLOW_MIN] = self.H_contact_max, self.H_flow_min
-        p[nb.P_E_PRIME], p[nb.P_HARDNESS] = self.E_prime, self.hardness
-        p[nb.P_EBS], p[nb.P_SOB] = self.eta_beta_sigma, self.sigma_star_over_beta
-        p[nb.P_FRICTION] = self.friction_coefficient
-        p[nb.P_CX], p[nb.P_RX], p[nb.P_GX] = pc["C_x"], pc["r_x"], pc["gt1_x"]
-        p[nb.P_CZ], p[nb.P_RZ], p[nb.P_GZ] = pc["C_z"], pc["r_z"], pc["gt1_z"]
-        p[nb.P_A1], p[nb.P_a1], p[nb.P_a2], p[nb.P_a3], p[nb.P_A2] = pc["A1"], pc["a1"], pc["a2"], pc["a3"], pc["A2"]
-        p[nb.P_A3], p[nb.P_a4], p[nb.P_a5], p[nb.P_a6] = pc["A3"], pc["a4"], pc["a5"], pc["a6"]
-        p[nb.P_D], p[nb.P_S] = pc["D"], pc["s"]
-        p[nb.P_DZ], p[nb.P_TAPER], p[nb.P_SHEAR_MOMENT] = self.dz, contact.H_TAPER_WIDTH, float(self.shear_moment)
+        p[P_R_J], p[P_C_P], p[P_C_B] = self.R_j, self.C_p, self.C_b
+        p[P_R_P], p[P_T_P] = self.R_p, self.t_p
+        p[P_L], p[P_SIGMA], p[P_VR], p[P_ROUGH] = self.L, self.sigma, self.Vr_diff, float(self.rough)
+        p[P_H_CONTACT_MAX], p[P_H_FLOW_MIN] = self.H_contact_max, self.H_flow_min
+        p[P_E_PRIME], p[P_HARDNESS] = self.E_prime, self.hardness
+        p[P_EBS], p[P_SOB] = self.eta_beta_sigma, self.sigma_star_over_beta
+        p[P_FRICTION] = self.friction_coefficient
+        p[P_CX], p[P_RX], p[P_GX] = pc["C_x"], pc["r_x"], pc["gt1_x"]
+        p[P_CZ], p[P_RZ], p[P_GZ] = pc["C_z"], pc["r_z"], pc["gt1_z"]
+        p[P_A1], p[P_a1], p[P_a2], p[P_a3], p[P_A2] = pc["A1"], pc["a1"], pc["a2"], pc["a3"], pc["A2"]
+        p[P_A3], p[P_a4], p[P_a5], p[P_a6] = pc["A3"], pc["a4"], pc["a5"], pc["a6"]
+        p[P_D], p[P_S] = pc["D"], pc["s"]
+        p[P_DZ], p[P_TAPER], p[P_SHEAR_MOMENT] = self.dz, contact.H_TAPER_WIDTH, float(self.shear_moment)
         ip = np.array([self.n_pads, self.n_theta, self.n_z], dtype=np.int64)
         padp = np.ascontiguousarray(np.stack([self.theta_pivot, self.dtheta], axis=1))
-        trig = nb.trig_table(self.theta_nodes, self.theta_pivot)
-        cav1, ab, _ = reynolds_nb.work_arrays(self.n_theta, self.n_z)
+        trig = trig_table(self.theta_nodes, self.theta_pivot)
+        cav1, ab, _ = kernels.twin("reynolds").work_arrays(self.n_theta, self.n_z)
         n_unk = cav1.shape[0]
         cav = np.zeros((self.n_pads, n_unk), dtype=np.int8)
         ph = np.zeros((self.n_pads, n_unk))
-        wk = np.zeros((nb.N_WORK, self.n_theta))
+        wk = np.zeros((N_WORK, self.n_theta))
         wz = reynolds.half_weights(self.n_z, self.dz)
         self.kernel_args = KernelArgs(p, ip, padp, trig, wz, cav, ab, ph, wk)
-        self.kernel = nb.tpjb_forces
+        self.kernel = kernels.twin("bearing").tpjb_forces
         self._F = np.zeros(2)
         self._M = np.zeros(self.n_pads)
-        self._diag = np.zeros((self.n_pads, nb.N_DIAG))
+        self._diag = np.zeros((self.n_pads, N_DIAG))
         self._Fpad = np.zeros((self.n_pads, 2))
         self._mu = np.zeros((self.n_pads, self.n_theta))
 
@@ -257,16 +272,23 @@ class TPJB:
         return it
 
     def evaluate(self, X, Y, Xd, Yd, delta, deltad, omega, mu):
-        """(F_X, F_Y, M (n_pads,), diag (n_pads, 5)) on the journal / about the pivots (Eqs 22-24), numba path.
+        """(F_X, F_Y, M (n_pads,), diag (n_pads, N_DIAG)) on the journal / about the pivots (Eqs 22-24).
+
+        The numba kernel, or evaluate_reference under kernels.use("numpy").
 
         diag columns: film-pressure force, asperity force (magnitudes, N), friction force on the journal along
         +theta (N, negative when it brakes the journal), minimum nominal film h_min (m), peak film pressure (Pa).
         mu: scalar or (n_pads, n_theta) at theta_nodes; delta, deltad: (n_pads,) or None (zero)."""
+        if kernels.backend() == "numpy":
+            return self.evaluate_reference(X, Y, Xd, Yd, delta, deltad, omega, mu)
         self._run(X, Y, Xd, Yd, delta, deltad, omega, mu)
         return float(self._F[0]), float(self._F[1]), self._M.copy(), self._diag.copy()
 
     def pad_forces(self, X, Y, Xd, Yd, delta, deltad, omega, mu):
-        """(Fpad (n_pads, 2), M (n_pads,)): each pad's force on the journal and its moment, numba path."""
+        """(Fpad (n_pads, 2), M (n_pads,)): each pad's force on the journal and its moment (numba, or numpy)."""
+        if kernels.backend() == "numpy":
+            Fpad, M, _ = self._pads_reference(X, Y, Xd, Yd, delta, deltad, omega, mu)
+            return Fpad, M
         self._run(X, Y, Xd, Yd, delta, deltad, omega, mu)
         return self._Fpad.copy(), self._M.copy()
 
@@ -353,15 +375,22 @@ class TPJB:
                        phi_s=phis, phi_f=pf, phi_fs=pfs, phi_fp=pfp, q_theta=q)
         return fld, np.array([fx, fy]), mk, diag
 
-    def evaluate_reference(self, X, Y, Xd, Yd, delta, deltad, omega, mu):
-        """Same as evaluate, plain numpy (full z grid, dense active-set solve): the reference of the kernel."""
+    def _pads_reference(self, X, Y, Xd, Yd, delta, deltad, omega, mu):
+        """(Fpad (n_pads, 2), M (n_pads,), diag (n_pads, N_DIAG)) of every pad, plain numpy."""
         d, dd = self._tilts(delta, deltad)
         mu_arr = self._mu_array(mu, out=np.zeros((self.n_pads, self.n_theta)))
-        F = np.zeros(2)
+        Fpad = np.zeros((self.n_pads, 2))
         M = np.zeros(self.n_pads)
-        diag = np.zeros((self.n_pads, nb.N_DIAG))
+        diag = np.zeros((self.n_pads, N_DIAG))
         for k in range(self.n_pads):
-            _, f, M[k], diag[k] = self._pad_reference(k, X, Y, Xd, Yd, d[k], dd[k], omega, mu_arr[k])
+            _, Fpad[k], M[k], diag[k] = self._pad_reference(k, X, Y, Xd, Yd, d[k], dd[k], omega, mu_arr[k])
+        return Fpad, M, diag
+
+    def evaluate_reference(self, X, Y, Xd, Yd, delta, deltad, omega, mu):
+        """Same as evaluate, plain numpy (full z grid, dense active-set solve): the reference of the kernel."""
+        Fpad, M, diag = self._pads_reference(X, Y, Xd, Yd, delta, deltad, omega, mu)
+        F = np.zeros(2)
+        for f in Fpad:
             F += f
         return float(F[0]), float(F[1]), M, diag
 
@@ -384,8 +413,8 @@ class TPJB:
     def _moments(self, X, Y, delta, omega, mu):
         """(normal-stress moment, hydrodynamic force, asperity force) per pad at zero velocities."""
         self._run(X, Y, 0.0, 0.0, delta, None, omega, mu)
-        return (self.kernel_args.wk[nb.W_MN, :self.n_pads].copy(), self._diag[:, nb.D_HYDRO].copy(),
-                self._diag[:, nb.D_ASPERITY].copy())
+        return (self.kernel_args.wk[W_MN, :self.n_pads].copy(), self._diag[:, D_HYDRO].copy(),
+                self._diag[:, D_ASPERITY].copy())
 
     def normal_moments(self, X, Y, delta, omega, mu):
         """Pad moments of the normal stresses only (film + asperity pressure; Eq 24 without its shear part)."""
@@ -633,3 +662,18 @@ class TPJB:
                 continue   # unloaded pad: no film stiffness, contributes nothing
             Z += Zk[:2, :2] - np.outer(Zk[:2, 2], Zk[2, :2]) / zuu
         return Z.real.copy(), Z.imag / Omega
+
+
+def trig_table(theta_nodes, theta_pivot):
+    """(n_pads, 8, n_theta) cos/sin of theta and theta - theta_p at the nodes and faces (kernel_args.trig)."""
+    theta_nodes = np.asarray(theta_nodes, dtype=float)
+    n_pads, n_theta = theta_nodes.shape
+    faces = 0.5 * (theta_nodes[:, 1:] + theta_nodes[:, :-1])
+    rel_n = theta_nodes - theta_pivot[:, None]
+    rel_f = faces - theta_pivot[:, None]
+    t = np.zeros((n_pads, 8, n_theta))
+    t[:, T_COS], t[:, T_SIN], t[:, T_COSR], t[:, T_SINR] = (np.cos(theta_nodes), np.sin(theta_nodes),
+                                                             np.cos(rel_n), np.sin(rel_n))
+    t[:, T_FCOS, :-1], t[:, T_FSIN, :-1] = np.cos(faces), np.sin(faces)
+    t[:, T_FCOSR, :-1], t[:, T_FSINR, :-1] = np.cos(rel_f), np.sin(rel_f)
+    return t

@@ -8,28 +8,18 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
+from tpjb_rig.model.bearing import (P_R_J, P_C_P, P_C_B, P_R_P, P_T_P, P_L, P_SIGMA, P_VR, P_ROUGH, P_H_CONTACT_MAX,
+                                    P_H_FLOW_MIN, P_E_PRIME, P_HARDNESS, P_EBS, P_SOB, P_FRICTION, P_CX, P_RX, P_GX,
+                                    P_CZ, P_RZ, P_GZ, P_A1, P_a1, P_a2, P_a3, P_A2, P_A3, P_a4, P_a5, P_a6, P_D, P_S,
+                                    P_DZ, P_TAPER, P_SHEAR_MOMENT, T_COS, T_SIN, T_COSR, T_SINR, T_FCOS, T_FSIN,
+                                    T_FCOSR, T_FSINR, W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH,
+                                    W_FLUX, W_PZ, W_DPZ, W_MN, D_HYDRO, D_ASPERITY, D_FRICTION, D_HMIN, D_PMAX)
 from tpjb_rig.model.contact_nb import asperity_pressure
 from tpjb_rig.model.film_nb import Phi_fs, Phi_s, h_T, phi_c, phi_f, phi_fp, phi_x
 from tpjb_rig.model.reynolds_nb import solve_pad_lcp
 
-# Layout of the float parameter vector (TPJB.kernel_args.params); indices shared with bearing.py.
-P_R_J, P_C_P, P_C_B, P_R_P, P_T_P, P_L, P_SIGMA, P_VR, P_ROUGH = 0, 1, 2, 3, 4, 5, 6, 7, 8
-P_H_CONTACT_MAX, P_H_FLOW_MIN, P_E_PRIME, P_HARDNESS, P_EBS, P_SOB, P_FRICTION = 9, 10, 11, 12, 13, 14, 15
-P_CX, P_RX, P_GX, P_CZ, P_RZ, P_GZ = 16, 17, 18, 19, 20, 21
-P_A1, P_a1, P_a2, P_a3, P_A2, P_A3, P_a4, P_a5, P_a6, P_D, P_S = 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32
-P_DZ, P_TAPER, P_SHEAR_MOMENT = 33, 34, 35
-N_PARAMS = 36
-# Rows of the per-pad trig table (TPJB.kernel_args.trig): nodes then faces (faces use n_theta-1 columns).
-T_COS, T_SIN, T_COSR, T_SINR, T_FCOS, T_FSIN, T_FCOSR, T_FSINR = 0, 1, 2, 3, 4, 5, 6, 7
-# Rows of the per-pad node work table (TPJB.kernel_args.wk).
-W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH, W_FLUX, W_PZ, W_DPZ, W_MN = range(13)
-N_WORK = 13   # row W_MN: per-pad moment of the normal stresses only (film + asperity pressure), N m
-# Columns of diag (per pad): film-pressure force, asperity force, friction force on the journal, h_min, p_max.
-D_HYDRO, D_ASPERITY, D_FRICTION, D_HMIN, D_PMAX = 0, 1, 2, 3, 4
-N_DIAG = 5
 MAX_ACTIVE_SET_ITER = 200
 
 
@@ -196,26 +186,11 @@ def tpjb_forces(X, Y, Xd, Yd, delta, deltad, omega, mu, params, iparams, padp, t
         F_out[1] += fy * R_j
         M_out[k] = mk * R_j
         wk[W_MN, k] = mn * R_j
-        diag_out[k, 0] = math.sqrt(hx * hx + hy * hy) * R_j
-        diag_out[k, 1] = math.sqrt(ax * ax + ay * ay) * R_j
-        diag_out[k, 2] = ff * R_j
-        diag_out[k, 3] = hmin
-        diag_out[k, 4] = pmax
+        diag_out[k, D_HYDRO] = math.sqrt(hx * hx + hy * hy) * R_j
+        diag_out[k, D_ASPERITY] = math.sqrt(ax * ax + ay * ay) * R_j
+        diag_out[k, D_FRICTION] = ff * R_j
+        diag_out[k, D_HMIN] = hmin
+        diag_out[k, D_PMAX] = pmax
     if failed:
         return -1
     return total
-
-
-def trig_table(theta_nodes, theta_pivot):
-    """(n_pads, 8, n_theta) cos/sin of theta and theta - theta_p at the nodes and faces (kernel_args.trig)."""
-    theta_nodes = np.asarray(theta_nodes, dtype=float)
-    n_pads, n_theta = theta_nodes.shape
-    faces = 0.5 * (theta_nodes[:, 1:] + theta_nodes[:, :-1])
-    rel_n = theta_nodes - theta_pivot[:, None]
-    rel_f = faces - theta_pivot[:, None]
-    t = np.zeros((n_pads, 8, n_theta))
-    t[:, T_COS], t[:, T_SIN], t[:, T_COSR], t[:, T_SINR] = (np.cos(theta_nodes), np.sin(theta_nodes),
-                                                             np.cos(rel_n), np.sin(rel_n))
-    t[:, T_FCOS, :-1], t[:, T_FSIN, :-1] = np.cos(faces), np.sin(faces)
-    t[:, T_FCOSR, :-1], t[:, T_FSINR, :-1] = np.cos(rel_f), np.sin(rel_f)
-    return t

@@ -57,7 +57,7 @@ def _F_half_bessel(u):
     return c * u * (K34 - K14), c * ((1.0 + u * u) * K14 - u * u * K34)
 
 
-def _F_half(u):
+def F_half(u):
     """(F_1/2, F_3/2)(u) to ~1e-13 relative for any real u.
 
     scipy's pbdv is off by up to 2e-9 relative for u in [4.5, 7] (checked against quadrature and the Bessel form),
@@ -76,13 +76,13 @@ def _F_half(u):
 
 
 def F_1_2(u):
-    """F_1/2(u) (Eq 20), accurate piecewise closed forms (see _F_half)."""
-    return _F_half(u)[0]
+    """F_1/2(u) (Eq 20), accurate piecewise closed forms (see F_half)."""
+    return F_half(u)[0]
 
 
 def F_3_2(u):
-    """F_3/2(u) (Eq 20), accurate piecewise closed forms (see _F_half)."""
-    return _F_half(u)[1]
+    """F_3/2(u) (Eq 20), accurate piecewise closed forms (see F_half)."""
+    return F_half(u)[1]
 
 
 def F_5_2(u):

@@ -16,13 +16,12 @@ import math
 import numpy as np
 from numba import njit
 
-from tpjb_rig.model import contact as _ref
+from tpjb_rig.model.contact import H_TAPER_WIDTH, F_half
 
 U_LO = -8.0
 U_HI = 10.0
 TABLE_STEP = 0.005
 N_ASYMPTOTIC = 20
-H_TAPER_WIDTH = _ref.H_TAPER_WIDTH
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
 _GAMMA_5_2 = math.gamma(2.5)
 
@@ -31,7 +30,7 @@ def _build_table():
     """Nodes, log F_3/2 and its exact slope on [U_LO, U_HI] from the scipy reference (Eq 20)."""
     n = int(round((U_HI - U_LO) / TABLE_STEP)) + 1
     u = np.linspace(U_LO, U_HI, n)
-    F12, F32 = _ref._F_half(u)
+    F12, F32 = F_half(u)
     return np.log(F32), -1.5 * F12 / F32
 
 

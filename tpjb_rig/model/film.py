@@ -6,7 +6,8 @@ import numpy as np
 
 from tpjb_rig.errors import ConfigError
 
-# Flow/shear-factor fits are evaluated at max(H, H_FLOW_MIN) (config surface.H_flow_min; tribology.md 2.1, 9).
+# The Patir-Cheng flow/shear-factor fits are valid for H >~ 0.5: they are evaluated at max(H, H_FLOW_MIN) (config
+# surface.H_flow_min; tribology.md 2.1, 9). Shared with film_nb.
 H_FLOW_MIN = 0.5
 
 # Patir-Cheng tables (tribology.md 2.1, 2.2, 4.2) keyed by the Peklenik number gamma.

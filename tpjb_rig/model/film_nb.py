@@ -8,9 +8,11 @@ import math
 
 from numba import njit
 
-# The Patir-Cheng flow and shear-factor fits are valid for H >~ 0.5 (tribology.md 2.1, 9); below that the fits
-# are evaluated at H_FLOW_MIN (config surface.H_flow_min). Every factor kernel takes it as a last, optional argument.
-H_FLOW_MIN = 0.5
+from tpjb_rig.model.film import H_FLOW_MIN
+
+# Every factor kernel takes H_FLOW_MIN (the fits' validity floor, defined with the reference) as a last, optional
+# argument.
+
 # Above z = H/3 = Z_SERIES phi_f is summed as its moment series (exact, no cancellation; see phi_f).
 Z_SERIES = 3.0
 N_SERIES = 20

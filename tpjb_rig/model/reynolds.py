@@ -14,10 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from tpjb_rig.errors import SolverError
-from tpjb_rig.model import reynolds_nb
+from tpjb_rig.model import kernels
 
-TOL_P = reynolds_nb.TOL_P
-TOL_W = reynolds_nb.TOL_W
+# Relative tolerances of the active-set test (scaled by max |p| and max |b|), both paths: they only stop round-off
+# from flipping a node whose exact p and complementarity residual are both 0.
+TOL_P = 1e-12
+TOL_W = 1e-12
 
 
 def simpson_weights(n, dx):
@@ -100,9 +102,10 @@ def solve_pad_fast(G_theta_face, G_z_node, source, dtheta, dz, R, n_z):
     n_theta = G_z_node.shape[0]
     if n_z % 2 == 0 or n_z < 3:
         raise ValueError(f"n_z = {n_z}: an odd number >= 3 (a node on the mid-plane)")
-    cav, ab, ph = reynolds_nb.work_arrays(n_theta, n_z)
-    it = reynolds_nb.solve_pad_lcp(G_theta_face, G_z_node, source, dtheta, dz, R, n_theta, n_z, cav, ab, ph,
-                                   ph.shape[0] + 10)
+    nb = kernels.twin("reynolds")
+    cav, ab, ph = nb.work_arrays(n_theta, n_z)
+    it = nb.solve_pad_lcp(G_theta_face, G_z_node, source, dtheta, dz, R, n_theta, n_z, cav, ab, ph,
+                          ph.shape[0] + 10)
     if it < 0:
         raise SolverError("Reynolds active set (numba) did not settle")
     return expand_half(ph, n_theta, n_z)

@@ -10,10 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# Relative tolerances of the active-set test (scaled by max |p| and max |b|): they only stop round-off from
-# flipping a node whose exact p and complementarity residual are both 0.
-TOL_P = 1e-12
-TOL_W = 1e-12
+from tpjb_rig.model.reynolds import TOL_P, TOL_W
 
 
 @njit(cache=True)

@@ -21,9 +21,27 @@ from numba.core.types import WrapperAddressProtocol
 from numba.experimental.function_type import _get_wrapper_address
 
 from ..errors import IntegrationDiverged
-from . import stiff_nb as nb
+from . import kernels
+from .integrate import RPM
 
-RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
+# shared with the kernels in stiff_nb
+MAX_ORDER = 5
+EPS = float(np.finfo(float).eps)
+# fs: float state of one integrator
+F_T, F_H, F_T_BOUND, F_RTOL, F_MAX_STEP, F_MIN_STEP, F_NEWTON_TOL, F_DENSE_T0, F_DENSE_T1, F_DENSE_H = range(10)
+N_FS = 10
+# ist: integer state and counters
+(I_ORDER, I_N_EQUAL, I_LU_OK, I_N_STEPS, I_N_RHS, I_N_JAC, I_N_LU, I_DENSE_ORDER, I_DENSE_OK, I_CHECK,
+ I_N_REJECT, I_STARTED, I_MAX_ORDER, I_USER_JAC) = range(14)
+N_IS = 14
+
+# status codes returned by bdf_start / bdf_advance
+DONE = 0            # every requested output time filled
+AT_T_BOUND = 1      # reached t_bound before the last requested time: restart there and call again
+STEP_TOO_SMALL = -1
+NON_FINITE = -2     # rhs or state not finite (and the step could not be reduced around it)
+CHECK_FAILED = -3   # the user check returned a non-zero code (stored in ist[I_CHECK])
+BAD_TIME = -4       # an output time before the current dense window (the past is gone) or not sorted
 
 
 class _CompiledAddress(WrapperAddressProtocol):
@@ -93,8 +111,8 @@ class FastIntegrator:
             raise ValueError("y0 must have at least one state")
         if not np.all(np.isfinite(y0)):
             raise ValueError("y0 must be finite")
-        if not (100 * nb.EPS <= rtol < 1.0):
-            raise ValueError(f"rtol = {rtol!r}: must be in [{100 * nb.EPS:.3g}, 1)")
+        if not (100 * EPS <= rtol < 1.0):
+            raise ValueError(f"rtol = {rtol!r}: must be in [{100 * EPS:.3g}, 1)")
         atol = np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)).copy() if np.ndim(atol) == 0 \
             else _vector("atol", atol, n)
         if not np.all((atol > 0.0) & np.isfinite(atol)):
@@ -109,6 +127,7 @@ class FastIntegrator:
             raise ValueError(f"max_order = {max_order!r}: must be an integer 1..5")
         if not math.isfinite(t0):
             raise ValueError(f"t0 = {t0!r}: must be finite")
+        self._nb = nb = kernels.twin("stiff")
         self.rhs, self.check = rhs, (check if check is not None else nb.no_check)
         self._rhs_arg = _function_argument("rhs", rhs, nb.RHS_SIG)
         self._check_arg = _function_argument("check", self.check, nb.CHECK_SIG)
@@ -120,20 +139,20 @@ class FastIntegrator:
         self.p = _vector("p", p)
         self.atol = atol
         self.first_step = first_step
-        self.fs = np.zeros(nb.N_FS)
-        self.ist = np.zeros(nb.N_IS, dtype=np.int64)
-        self.D = np.zeros((nb.MAX_ORDER + 3, n))
-        self.Dd = np.zeros((nb.MAX_ORDER + 1, n))
+        self.fs = np.zeros(N_FS)
+        self.ist = np.zeros(N_IS, dtype=np.int64)
+        self.D = np.zeros((MAX_ORDER + 3, n))
+        self.Dd = np.zeros((MAX_ORDER + 1, n))
         self.J = np.zeros((n, n))
         self.LU = np.zeros((n, n))
         self.piv = np.zeros(n, dtype=np.int64)
         self.jac_factor = np.zeros(n)
-        self.fs[nb.F_T] = float(t0)
-        self.fs[nb.F_RTOL] = float(rtol)
-        self.fs[nb.F_MAX_STEP] = float(max_step)
-        self.fs[nb.F_MIN_STEP] = float(min_step)
-        self.ist[nb.I_MAX_ORDER] = int(max_order)
-        self.ist[nb.I_USER_JAC] = int(jac is not None)
+        self.fs[F_T] = float(t0)
+        self.fs[F_RTOL] = float(rtol)
+        self.fs[F_MAX_STEP] = float(max_step)
+        self.fs[F_MIN_STEP] = float(min_step)
+        self.ist[I_MAX_ORDER] = int(max_order)
+        self.ist[I_USER_JAC] = int(jac is not None)
         self.D[0] = y0
         self.status = None            # None: not started; 0: running; < 0: failed (a stiff_nb status code)
         if t_bound is not None:
@@ -142,7 +161,7 @@ class FastIntegrator:
     # -- state ------------------------------------------------------------------------------------
     @property
     def t(self) -> float:
-        return float(self.fs[nb.F_T])
+        return float(self.fs[F_T])
 
     @property
     def y(self) -> np.ndarray:
@@ -150,31 +169,31 @@ class FastIntegrator:
 
     @property
     def t_bound(self) -> float:
-        return float(self.fs[nb.F_T_BOUND])
+        return float(self.fs[F_T_BOUND])
 
     @property
     def max_step(self) -> float:
-        return float(self.fs[nb.F_MAX_STEP])
+        return float(self.fs[F_MAX_STEP])
 
     @max_step.setter
     def max_step(self, value: float) -> None:
-        if not value > self.fs[nb.F_MIN_STEP]:
-            raise ValueError(f"max_step = {value!r}: must be > min_step = {self.fs[nb.F_MIN_STEP]!r} s")
-        self.fs[nb.F_MAX_STEP] = float(value)
+        if not value > self.fs[F_MIN_STEP]:
+            raise ValueError(f"max_step = {value!r}: must be > min_step = {self.fs[F_MIN_STEP]!r} s")
+        self.fs[F_MAX_STEP] = float(value)
 
     @property
     def window(self) -> tuple[float, float]:
         """Time span of the last accepted step, where dense output is valid (t, t) before the first step."""
-        if self.ist[nb.I_DENSE_OK]:
-            return float(self.fs[nb.F_DENSE_T0]), float(self.fs[nb.F_DENSE_T1])
+        if self.ist[I_DENSE_OK]:
+            return float(self.fs[F_DENSE_T0]), float(self.fs[F_DENSE_T1])
         return self.t, self.t
 
-    n_steps = property(lambda self: int(self.ist[nb.I_N_STEPS]), doc="accepted steps")
-    n_rhs = property(lambda self: int(self.ist[nb.I_N_RHS]), doc="rhs evaluations (Jacobian columns included)")
-    n_jac = property(lambda self: int(self.ist[nb.I_N_JAC]), doc="finite-difference Jacobians")
-    n_lu = property(lambda self: int(self.ist[nb.I_N_LU]), doc="LU factorisations")
-    n_rejected = property(lambda self: int(self.ist[nb.I_N_REJECT]), doc="rejected step attempts")
-    order = property(lambda self: int(self.ist[nb.I_ORDER]), doc="current NDF order")
+    n_steps = property(lambda self: int(self.ist[I_N_STEPS]), doc="accepted steps")
+    n_rhs = property(lambda self: int(self.ist[I_N_RHS]), doc="rhs evaluations (Jacobian columns included)")
+    n_jac = property(lambda self: int(self.ist[I_N_JAC]), doc="finite-difference Jacobians")
+    n_lu = property(lambda self: int(self.ist[I_N_LU]), doc="LU factorisations")
+    n_rejected = property(lambda self: int(self.ist[I_N_REJECT]), doc="rejected step attempts")
+    order = property(lambda self: int(self.ist[I_ORDER]), doc="current NDF order")
 
     @property
     def finished(self) -> bool:
@@ -195,14 +214,13 @@ class FastIntegrator:
                 self.p = p
             else:
                 self.p[:] = p
-        self.fs[nb.F_T_BOUND] = float(t_bound)
+        self.fs[F_T_BOUND] = float(t_bound)
         if t_bound == self.t:
             self.status = 0
             return
         first = 0.0 if self.first_step is None else float(self.first_step)
-        st = nb.bdf_start(self._rhs_arg, self._jac_arg, self.p, self.fs, self.ist, self.D, self.J, self.atol,
-                          self.jac_factor, first,
-                          bool(keep_jacobian))
+        st = self._nb.bdf_start(self._rhs_arg, self._jac_arg, self.p, self.fs, self.ist, self.D, self.J,
+                                self.atol, self.jac_factor, first, bool(keep_jacobian))
         self.status = int(st)
         if st < 0:
             self._raise(st)
@@ -210,8 +228,8 @@ class FastIntegrator:
     def set_state(self, t: float, y) -> None:
         """Jump to a new point (drops the dense window); call restart(t_bound) before advancing."""
         self.D[0] = _vector("y", y, self.D.shape[1])
-        self.fs[nb.F_T] = float(t)
-        self.ist[nb.I_DENSE_OK] = 0
+        self.fs[F_T] = float(t)
+        self.ist[I_DENSE_OK] = 0
         self.status = None
 
     def advance_to(self, sample_times, event_times=None):
@@ -235,12 +253,12 @@ class FastIntegrator:
         ye = np.empty((te.size, n))
         cnt = np.zeros(2, dtype=np.int64)
         while True:
-            st = nb.bdf_advance(self._rhs_arg, self._jac_arg, self._check_arg, self.p, self.fs, self.ist, self.D,
-                                self.Dd, self.J,
-                                self.LU, self.piv, self.atol, self.jac_factor, ts, ys, te, ye, cnt)
-            if st == nb.DONE:
+            st = self._nb.bdf_advance(self._rhs_arg, self._jac_arg, self._check_arg, self.p, self.fs, self.ist,
+                                      self.D, self.Dd, self.J, self.LU, self.piv, self.atol, self.jac_factor, ts, ys,
+                                      te, ye, cnt)
+            if st == DONE:
                 return ys, ye
-            if st == nb.AT_T_BOUND:
+            if st == AT_T_BOUND:
                 if self.on_bound is None:
                     last = max(ts[-1] if ts.size else -math.inf, te[-1] if te.size else -math.inf)
                     raise ValueError(f"output time {last!r} is beyond t_bound = {self.t_bound!r}: "
@@ -257,20 +275,20 @@ class FastIntegrator:
         if ta.size and (ta[0] < t0 or ta[-1] > t1):
             raise ValueError(f"t must lie in the last step's window [{t0!r}, {t1!r}]")
         out = np.empty((ta.size, self.D.shape[1]))
-        nb.fill_outputs(self.fs, self.ist, self.D, self.Dd, ta, out, 0)
+        self._nb.fill_outputs(self.fs, self.ist, self.D, self.Dd, ta, out, 0)
         return out
 
     # -- divergence -------------------------------------------------------------------------------
     def _raise(self, st):
         t, y = self.t, self.y
-        if st == nb.STEP_TOO_SMALL:
-            reason = f"step size fell below the minimum {max(self.fs[nb.F_MIN_STEP], 10 * np.spacing(t)):.3g} s"
-        elif st == nb.NON_FINITE:
+        if st == STEP_TOO_SMALL:
+            reason = f"step size fell below the minimum {max(self.fs[F_MIN_STEP], 10 * np.spacing(t)):.3g} s"
+        elif st == NON_FINITE:
             reason = "rhs or state not finite (the step could not be reduced around it)"
-        elif st == nb.CHECK_FAILED:
-            code = int(self.ist[nb.I_CHECK])
+        elif st == CHECK_FAILED:
+            code = int(self.ist[I_CHECK])
             reason = self.check_reason(code, t, y) if self.check_reason is not None else f"check failed (code {code})"
-        elif st == nb.BAD_TIME:
+        elif st == BAD_TIME:
             raise ValueError("an output time lies before the dense-output window or the times are not sorted")
         else:
             reason = f"integrator status {st}"

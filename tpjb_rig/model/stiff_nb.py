@@ -11,11 +11,15 @@ import math
 import numpy as np
 from numba import njit, types
 
-MAX_ORDER = 5
+from tpjb_rig.model.stiff import (AT_T_BOUND, BAD_TIME, CHECK_FAILED, DONE, EPS, MAX_ORDER, NON_FINITE,
+                                  STEP_TOO_SMALL, F_T, F_H, F_T_BOUND, F_RTOL, F_MAX_STEP, F_MIN_STEP, F_NEWTON_TOL,
+                                  F_DENSE_T0, F_DENSE_T1, F_DENSE_H, N_FS, I_ORDER, I_N_EQUAL, I_LU_OK, I_N_STEPS,
+                                  I_N_RHS, I_N_JAC, I_N_LU, I_DENSE_ORDER, I_DENSE_OK, I_CHECK, I_N_REJECT,
+                                  I_STARTED, I_MAX_ORDER, I_USER_JAC, N_IS)
+
 NEWTON_MAXITER = 4
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
-EPS = float(np.finfo(float).eps)
 # scipy.integrate._ivp.common num_jac step-size controls (same values, same logic)
 NUM_JAC_DIFF_REJECT = EPS ** 0.875
 NUM_JAC_DIFF_SMALL = EPS ** 0.75
@@ -29,22 +33,6 @@ KAPPA = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
 GAMMA = np.concatenate(([0.0], np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
 ALPHA = (1.0 - KAPPA) * GAMMA
 ERROR_CONST = KAPPA * GAMMA + 1.0 / np.arange(1, MAX_ORDER + 2)
-
-# fs: float state of one integrator
-F_T, F_H, F_T_BOUND, F_RTOL, F_MAX_STEP, F_MIN_STEP, F_NEWTON_TOL, F_DENSE_T0, F_DENSE_T1, F_DENSE_H = range(10)
-N_FS = 10
-# ist: integer state and counters
-(I_ORDER, I_N_EQUAL, I_LU_OK, I_N_STEPS, I_N_RHS, I_N_JAC, I_N_LU, I_DENSE_ORDER, I_DENSE_OK, I_CHECK,
- I_N_REJECT, I_STARTED, I_MAX_ORDER, I_USER_JAC) = range(14)
-N_IS = 14
-
-# status codes returned by bdf_start / bdf_advance
-DONE = 0            # every requested output time filled
-AT_T_BOUND = 1      # reached t_bound before the last requested time: restart there and call again
-STEP_TOO_SMALL = -1
-NON_FINITE = -2     # rhs or state not finite (and the step could not be reduced around it)
-CHECK_FAILED = -3   # the user check returned a non-zero code (stored in ist[I_CHECK])
-BAD_TIME = -4       # an output time before the current dense window (the past is gone) or not sorted
 
 f8, i8 = types.float64, types.int64
 VEC, IVEC, MAT = types.float64[::1], types.int64[::1], types.float64[:, ::1]

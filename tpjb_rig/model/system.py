@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ConfigError, SolverError
+from . import kernels
+from .bearing import D_ASPERITY, D_FRICTION, D_HMIN, D_HYDRO, N_DIAG
 from .blocks import SampleBlock
-from .bearing_nb import D_ASPERITY, D_FRICTION, D_HMIN, D_HYDRO, N_DIAG
 from .integrate import RPM, FastStepper, Stepper
 from .layout import StateLayout
 from .params import Config, load_config
@@ -297,27 +298,22 @@ class _Dynamics:
     # -- numba fast path (system_nb) ------------------------------------------------------------
     @property
     def nb_rhs(self):
-        from . import system_nb
-        return system_nb.rhs
+        return kernels.twin("system").rhs
 
     @property
     def nb_jac(self):
-        from . import system_nb
-        return system_nb.jac
+        return kernels.twin("system").jac
 
     @property
     def nb_check(self):
-        from . import system_nb
-        return system_nb.check
+        return kernels.twin("system").check
 
     def nb_pack(self) -> np.ndarray:
-        from . import system_nb
-        return system_nb.pack(self)
+        return kernels.twin("system").pack(self)
 
     @staticmethod
     def nb_set_drive(p, seg, unbalance) -> None:
-        from . import system_nb
-        system_nb.set_drive(p, seg, unbalance)
+        kernels.twin("system").set_drive(p, seg, unbalance)
 
     def check_reason(self, code: int, t: float, y: np.ndarray) -> str:
         return self.check(y) or f"divergence check code {code}"
@@ -424,13 +420,13 @@ class _Dynamics:
 
     def nb_outputs(self, t, ys, drive, p):
         """outputs() computed in numba (system_nb.outputs) with the stepper's packed vector p."""
-        from . import system_nb
         n, npd = len(t), self.np
         journal, journal_vel = np.empty((n, 2, 2)), np.empty((n, 2, 2))
         disk, disk_vel = np.empty((n, 2)), np.empty((n, 2))
         tilt, diag, F = np.empty((n, 2, npd)), np.empty((n, 2, npd, N_DIAG)), np.empty((n, 2, 2))
         omegas = np.array([drive.profile.omega(x) for x in t])
-        system_nb.outputs(np.ascontiguousarray(ys), omegas, p, journal, journal_vel, disk, disk_vel, tilt, diag, F)
+        kernels.twin("system").outputs(np.ascontiguousarray(ys), omegas, p, journal, journal_vel, disk, disk_vel, tilt,
+                                       diag, F)
         return _sample_outputs(journal, journal_vel, disk, disk_vel, tilt, diag, F)
 
     def mark_outputs(self, t, ys, drive):
@@ -443,7 +439,7 @@ class _Dynamics:
 
 
 def _sample_outputs(journal, journal_vel, disk, disk_vel, pad_tilt, diag, F) -> dict:
-    """SampleBlock fields of one block; diag[..., c] per pad in the TPJB diagnostic columns (bearing.D_*)."""
+    """SampleBlock fields of one block from the per-pad diagnostics diag[..., bearing.D_HYDRO ... D_PMAX]."""
     return dict(journal=journal, journal_vel=journal_vel, disk=disk, disk_vel=disk_vel, pad_tilt=pad_tilt,
                 hydro_force=diag[..., D_HYDRO], asperity_force=diag[..., D_ASPERITY],
                 friction_force=diag[..., D_FRICTION], h_min=diag[..., D_HMIN], bearing_force=F)

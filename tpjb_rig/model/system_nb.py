@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from . import bearing_nb
+from .bearing import N_DIAG, P_C_P, P_R_P, P_T_P
 
 # fixed header of p
 H_NQ, H_NPD, H_NPADS, H_NTH, H_NZ = 0, 1, 2, 3, 4        # n_q, tilt DOFs per bearing, pads, grid
@@ -69,10 +70,10 @@ def pack(dyn) -> np.ndarray:
         "Dr": dyn.Dr, "J0": dyn.J0, "D0": dyn.D0, "mu": mu, "params": ka.params, "padp": ka.padp, "trig": ka.trig,
         "wz": ka.wz, "cav0": np.zeros(ka.cav.shape), "cav1": np.zeros(ka.cav.shape), "ab": np.zeros(ka.ab.shape),
         "ph0": np.zeros(ka.ph.shape), "ph1": np.zeros(ka.ph.shape), "wk": np.zeros(ka.wk.shape), "F": np.zeros(2),
-        "M": np.zeros(n_pads), "diag": np.zeros((n_pads, bearing_nb.N_DIAG)), "Fpad": np.zeros((n_pads, 2)),
+        "M": np.zeros(n_pads), "diag": np.zeros((n_pads, N_DIAG)), "Fpad": np.zeros((n_pads, 2)),
         "dl": np.zeros(n_pads), "dld": np.zeros(n_pads), "Q": np.zeros(dyn.lay.n_q),
         # last bearing call: [valid, X, Y, X', Y', omega, delta (n), delta' (n) | F (2), M (n), Fpad (2n), diag (5n)]
-        "memo": np.zeros(6 + 2 * n_pads + 2 + n_pads + 2 * n_pads + bearing_nb.N_DIAG * n_pads),
+        "memo": np.zeros(6 + 2 * n_pads + 2 + n_pads + 2 * n_pads + N_DIAG * n_pads),
     }
     head = np.zeros(N_HEAD)
     head[H_NQ], head[H_NPD], head[H_NPADS] = dyn.lay.n_q, dyn.lay.n_pads, n_pads
@@ -140,11 +141,11 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
     # previous result (differences of 1e-12 C_p: far below the integrator's tolerances)
     memo = _view(p, I_MEMO)
     key_n = 6 + 2 * n_pads
-    diag = _view(p, I_DIAG).reshape((n_pads, bearing_nb.N_DIAG))
+    diag = _view(p, I_DIAG).reshape((n_pads, N_DIAG))
     params = _view(p, I_PARAMS)
-    sx = MEMO_RTOL * params[bearing_nb.P_C_P]                     # position scale: the pad clearance
+    sx = MEMO_RTOL * params[P_C_P]                     # position scale: the pad clearance
     sv = sx * max(abs(w), 1.0)
-    sd = sx / (params[bearing_nb.P_R_P] + params[bearing_nb.P_T_P])  # tilt that moves the pad edge by sx
+    sd = sx / (params[P_R_P] + params[P_T_P])  # tilt that moves the pad edge by sx
     sdv = sd * max(abs(w), 1.0)
     same = memo[0] == 1.0 and abs(memo[1] - X) <= sx and abs(memo[2] - Y) <= sx and abs(memo[3] - Xd) <= sv \
         and abs(memo[4] - Yd) <= sv and memo[5] == w
@@ -160,8 +161,8 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
         for k in range(n_pads):
             M[k] = memo[o + k]
             Fpad[k, 0], Fpad[k, 1] = memo[o + n_pads + 2 * k], memo[o + n_pads + 2 * k + 1]
-            for c in range(bearing_nb.N_DIAG):
-                diag[k, c] = memo[o + 3 * n_pads + bearing_nb.N_DIAG * k + c]
+            for c in range(N_DIAG):
+                diag[k, c] = memo[o + 3 * n_pads + N_DIAG * k + c]
         return
     ab = _view(p, I_AB)
     cav = _view(p, I_CAV0 if b == 0 else I_CAV1).reshape((n_pads, nunk))
@@ -180,8 +181,8 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
         memo[6 + n_pads + k] = dld[k]
         memo[o + k] = M[k]
         memo[o + n_pads + 2 * k], memo[o + n_pads + 2 * k + 1] = Fpad[k, 0], Fpad[k, 1]
-        for c in range(bearing_nb.N_DIAG):
-            memo[o + 3 * n_pads + bearing_nb.N_DIAG * k + c] = diag[k, c]
+        for c in range(N_DIAG):
+            memo[o + 3 * n_pads + N_DIAG * k + c] = diag[k, c]
 
 
 @njit(cache=True)
@@ -268,7 +269,7 @@ def outputs(ys, omegas, p, journal, journal_vel, disk, disk_vel, tilt, diag, for
     D0 = _view(p, I_D0)
     F = _view(p, I_F)
     M = _view(p, I_M)
-    dg = _view(p, I_DIAG).reshape((n_pads, bearing_nb.N_DIAG))
+    dg = _view(p, I_DIAG).reshape((n_pads, N_DIAG))
     Fpad = _view(p, I_FPAD).reshape((n_pads, 2))
     dl = _view(p, I_DL)
     dld = _view(p, I_DLD)
@@ -291,7 +292,7 @@ def outputs(ys, omegas, p, journal, journal_vel, disk, disk_vel, tilt, diag, for
             _bearing_eval(b, X, Y, Xd, Yd, dl, dld, omegas[n], p, F, M, Fpad)
             force[n, b, 0], force[n, b, 1] = F[0], F[1]
             for k in range(n_pads):
-                for c in range(bearing_nb.N_DIAG):
+                for c in range(N_DIAG):
                     diag[n, b, k, c] = dg[k, c]
 
 
@@ -315,8 +316,8 @@ def jac(t, y, p, f, J):
     Kst = _view(p, I_KST).reshape((nq, nq))
     Jr = _view(p, I_JR).reshape((2, 2, nq))
     params = _view(p, I_PARAMS)
-    C_p = params[bearing_nb.P_C_P]
-    Rt = params[bearing_nb.P_R_P] + params[bearing_nb.P_T_P]
+    C_p = params[P_C_P]
+    Rt = params[P_R_P] + params[P_T_P]
     hx = 1e-7 * C_p
     hv = hx * max(w, 1.0)
     hd = hx / Rt
