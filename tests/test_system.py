@@ -103,14 +103,19 @@ def test_smooth_and_rough_surfaces_give_the_same_orbit_at_6000_rpm():
     assert np.all(a.h_min > 4 * math.sqrt(2) * 0.4e-6)       # H > 4 everywhere: no asperity contact
 
 
-def test_state_at_the_next_sample_continues_the_trajectory_exactly(iso_system):
-    """state()/phase at st.t seed a new stepper whose samples continue the original ones (fast path)."""
-    a = iso_system.stepper(9000.0, 0.02, 10000.0)
+def continued_run(system):
+    """(the next 80 samples of a run, the same 80 from a new stepper seeded with its state()/phase at st.t)."""
+    a = system.stepper(9000.0, 0.02, 10000.0)
     a.advance(137)
     t, x, phase = a.t, a.state(), a.phase
     ref = a.advance(80)
-    b = iso_system.stepper(9000.0, 0.02, 10000.0, initial_state=x, t0=t, phi0=phase)
-    blk = b.advance(80)
+    b = system.stepper(9000.0, 0.02, 10000.0, initial_state=x, t0=t, phi0=phase)
+    return ref, b.advance(80)
+
+
+def test_state_at_the_next_sample_continues_the_trajectory_exactly(iso_system):
+    """state()/phase at st.t seed a new stepper whose samples continue the original ones (fast path)."""
+    ref, blk = continued_run(iso_system)
     np.testing.assert_allclose(blk.t, ref.t, rtol=0, atol=1e-12)
     scale = np.ptp(ref.journal[:, 0, 1])
     assert np.max(np.abs(blk.journal[:, 0, 1] - ref.journal[:, 0, 1])) < 1e-3 * scale
@@ -119,13 +124,7 @@ def test_state_at_the_next_sample_continues_the_trajectory_exactly(iso_system):
 
 def test_scipy_stepper_state_and_phase_continue_the_trajectory_like_the_fast_one(iso_system):
     """The one stepper contract: state()/phase at st.t on the scipy engine too."""
-    s = RotorBearingSystem.from_config(overrides=ISO + ["numerics.integrator.method=scipy-BDF"])
-    a = s.stepper(9000.0, 0.02, 10000.0)
-    a.advance(137)
-    t, x, phase = a.t, a.state(), a.phase
-    ref = a.advance(80)
-    b = s.stepper(9000.0, 0.02, 10000.0, initial_state=x, t0=t, phi0=phase)
-    blk = b.advance(80)
+    ref, blk = continued_run(RotorBearingSystem.from_config(overrides=ISO + ["numerics.integrator.method=scipy-BDF"]))
     np.testing.assert_allclose(blk.t, ref.t, rtol=0, atol=1e-12)
     assert np.max(np.abs(blk.journal[:, 0, 1] - ref.journal[:, 0, 1])) < 1e-3 * np.ptp(ref.journal[:, 0, 1])
 
