@@ -15,7 +15,7 @@ from ..errors import ConfigError, SolverError
 from . import kernels
 from .bearing import D_ASPERITY, D_FRICTION, D_HMIN, D_HYDRO, N_DIAG
 from .blocks import SampleBlock
-from .integrate import RPM, FastStepper, Stepper
+from .integrate import RPM, BlockStepper, FastStepper, Stepper
 from .layout import StateLayout
 from .params import Config, load_config
 
@@ -196,8 +196,9 @@ class RotorBearingSystem:
 
     # -------------------------------------------------------------------------- time stepping
     def stepper(self, speed_rpm: float, unbalance: float, sample_rate: float, initial_state=None,
-                t0: float = 0.0, phi0: float = 0.0) -> Stepper:
-        """A Stepper at this speed and unbalance; starts from static equilibrium or a physical state."""
+                t0: float = 0.0, phi0: float = 0.0) -> BlockStepper:
+        """A FastStepper (or scipy Stepper, by numerics.integrator.method) at this speed and unbalance; starts from
+        static equilibrium or a physical state (integrate.StepperProtocol)."""
         if not speed_rpm > 0:
             raise ValueError(f"speed_rpm must be > 0, got {speed_rpm}")
         if not unbalance >= 0:
