@@ -225,11 +225,12 @@ def read_run(path: str) -> dict:
     """Probe blocks, keyphasor marks, truth contacts and recorded /monitor/rub of a rig MCAP (no rclpy needed)."""
     from pathlib import Path
 
-    from ..record.mcap_reader import iter_messages
+    from ..record.mcap_reader import check_mcap, iter_messages
     from ..record.messages import bearing_state_fields, keyphasor_arrays, probe_columns, rub_status_fields, seconds
 
     if not Path(path).is_file():
         raise RecordingError(f"{path}: no such recording")
+    check_mcap(path)
     out = {"probes": [], "marks": [], "truth": [], "rub": []}
     for topic, _log_ns, msg in iter_messages(path, topics=["/rig/probes", "/rig/keyphasor", "/truth/bearing/L",
                                                            "/truth/bearing/R", "/monitor/rub"]):

@@ -37,14 +37,17 @@ def check_run_args(args) -> None:
 def run_rig(args) -> int:
     """Validate, launch, watch, stop, summarise; non-zero if a node failed."""
     from ..model.params import load_config
-    from ..nodes.launcher import RunOptions, check_rig_ranges, launch, make_plan, summarize
+    from ..nodes.launcher import (RunOptions, check_overrides, check_rig_ranges, launch, make_plan,
+                                  prepare_run_dir, summarize)
 
     check_run_args(args)
     cfg = load_config(args.config, args.overrides)          # ConfigError names the key, before any node starts
+    check_overrides(args.model or "tpjb", args.overrides)  # a --set the run's model would ignore is an error
     check_rig_ranges(cfg)
     plan = make_plan(RunOptions(duration=args.duration, record=args.record, viewer=args.viewer, nodes=args.nodes,
                                 domain_id=args.domain_id, model=args.model,
                                 real_time_factor=args.real_time_factor), cfg)
+    prepare_run_dir(plan)
     outcome, problems = launch(plan, announce=lambda text: print(f"tpjb-rig run: {text}", flush=True))
     summary = summarize(plan, outcome)
     print_summary(summary, plan)

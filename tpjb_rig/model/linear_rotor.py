@@ -13,9 +13,13 @@ from scipy.linalg import expm
 from ..errors import ConfigError, IntegrationDiverged
 from .blocks import KeyphasorMarks, SampleBlock
 from .params import Config, load_config
+from .units import TWO_PI
 
 N_DOF = 6  # q = [x_L, y_L, x_R, y_R, x_d, y_d]
-TWO_PI = 2.0 * math.pi
+# the config keys `from_config` reads (an override of any other key would not change this model's output)
+CONFIG_KEYS = ("rotor.shaft.E", "rotor.shaft.rho", "rotor.shaft.diameter", "rotor.shaft.length", "rotor.journal.mass",
+               "rotor.journal.diameter", "rotor.disk.mass", "bearing.diameter", "bearing.journal_diameter",
+               "bearing.pivot_angles_deg", "gravity")
 
 
 def shaft_midspan_stiffness(E: float, diameter: float, length: float) -> float:
@@ -102,7 +106,7 @@ class LinearRotorSystem:
 
 
 class LinearStepper:
-    """Exact sampled stepping of x' = A x + B f(t) with f = gravity + rotating unbalance."""
+    """Exact sampled stepping of x' = A x + B f(t) with f = gravity + rotating unbalance (integrate.StepperProtocol)."""
 
     def __init__(self, system: LinearRotorSystem, speed_rpm: float, unbalance: float, sample_rate: float,
                  initial_state=None, t0: float = 0.0, phi0: float = 0.0):
@@ -154,8 +158,13 @@ class LinearStepper:
         self.unbalance = float(unbalance)
 
     def state(self) -> np.ndarray:
-        """Copy of the state [q, q']."""
+        """Copy of the state [q, q'] at the next sample time `t`."""
         return self.x.copy()
+
+    @property
+    def phase(self) -> float:
+        """Shaft angle (rad, [0, 2 pi)) at the next sample time `t` (integrate.StepperProtocol)."""
+        return float(self.phi % TWO_PI)
 
     def _unbalance_step(self, omega: float, tau: float, phi_mat: np.ndarray) -> np.ndarray:
         """Exact response over tau to f = Re(F e^{i(phi0 + omega s)}) for unit phase: (iwI - A)^-1 (e^{iw tau} - e^{A tau}) B F."""

@@ -56,7 +56,7 @@ def half_rotor_weight(cfg) -> float:
 
 def bearing_operating_point(cfg, speed_rpm: float, load: float | None = None) -> BearingOperatingPoint:
     """Equilibrium, pad states, THD (if enabled) and K, C of the config's bearing under `load` (default half weight)."""
-    from .bearing import TPJB
+    from .bearing import D_FRICTION, D_HMIN, D_HYDRO, D_PMAX, TPJB
     if cfg.bearing is None:
         raise ConfigError("bearing", None, "`bearing` needs a bearing section in the config")
     if not speed_rpm > 0:
@@ -83,9 +83,9 @@ def bearing_operating_point(cfg, speed_rpm: float, load: float | None = None) ->
     F_X, F_Y, _M, diag = brg.evaluate(eq.X, eq.Y, 0.0, 0.0, np.asarray(eq.delta), np.zeros(brg.n_pads), omega, mu)
     point = BearingOperatingPoint(
         speed_rpm=float(speed_rpm), load=W, isoviscous=not cfg.thd.enabled, X=float(eq.X), Y=float(eq.Y),
-        C_b=brg.C_b, C_p=brg.C_p, delta=np.asarray(eq.delta, dtype=float), h_min=np.asarray(diag[:, 3]),
-        p_max=np.asarray(diag[:, 4]), pad_load=np.asarray(diag[:, 0]), force=(F_X, F_Y + 0.0),
-        power_loss=float(-omega * brg.R_j * np.sum(diag[:, 2])), K=np.asarray(K), C=np.asarray(C))
+        C_b=brg.C_b, C_p=brg.C_p, delta=np.asarray(eq.delta, dtype=float), h_min=np.asarray(diag[:, D_HMIN]),
+        p_max=np.asarray(diag[:, D_PMAX]), pad_load=np.asarray(diag[:, D_HYDRO]), force=(F_X, F_Y + 0.0),
+        power_loss=float(-omega * brg.R_j * np.sum(diag[:, D_FRICTION])), K=np.asarray(K), C=np.asarray(C))
     if thd_res is not None:
         point.T_max, point.T_in, point.T_out = (np.asarray(thd_res.T_max), np.asarray(thd_res.T_in),
                                                 np.asarray(thd_res.T_out))

@@ -188,6 +188,11 @@ class Config:
         """Plain nested dict (for provenance in output files)."""
         return _to_dict(self)
 
+    def to_yaml(self) -> str:
+        """The validated config as YAML that `load_config` reads back to an equal Config (absent sections omitted)."""
+        raw = {k: v for k, v in self.to_dict().items() if k != "source" and v is not None}
+        return yaml.safe_dump(raw, sort_keys=False)
+
 
 # ------------------------------------------------------------------------------------- loading
 _SECTIONS_FROM_PAPER = ("surface", "lubricant", "thd", "numerics", "simulation", "gravity")
@@ -200,6 +205,12 @@ def load_config(path: str | Path | None = None, overrides: dict | list[str] | No
         user = yaml.safe_load(path.read_text()) or {}
     except FileNotFoundError:
         raise ConfigError("--config", str(path), "file not found") from None
+    except IsADirectoryError:
+        raise ConfigError("--config", str(path), "is a directory, not a YAML file") from None
+    except UnicodeDecodeError:
+        raise ConfigError("--config", str(path), "not a UTF-8 text file (binary data?), not a YAML file") from None
+    except OSError as exc:
+        raise ConfigError("--config", str(path), f"cannot be read ({exc.strerror})") from None
     except yaml.YAMLError as exc:
         raise ConfigError("--config", str(path), f"not valid YAML ({exc})") from None
     if not isinstance(user, dict):

@@ -10,10 +10,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ConfigError, SolverError
+from .units import TWO_PI
 
 DOF_NAMES = ("X", "Y", "rot_X", "rot_Y")
 N_NODE_DOF = 4
-TWO_PI = 2.0 * math.pi
 # local DOFs of an 8-DOF element seen as two bending planes in "slope" coordinates [w1, s1, w2, s2]
 _XZ = np.array([0, 3, 4, 7])              # [X1, rot_Y1, X2, rot_Y2]: s = +dX/dz = rot_Y
 _YZ = np.array([1, 2, 5, 6])              # [Y1, rot_X1, Y2, rot_X2]: s = +dY/dz = -rot_X

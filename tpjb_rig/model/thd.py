@@ -14,7 +14,8 @@ import numpy as np
 
 from tpjb_rig.errors import ConfigError, SolverError
 
-RPM = 2.0 * math.pi / 60.0
+from .units import RPM
+
 # Where the computed circumferential flow is tiny or negative (strong inlet back-flow) the 1-D energy balance
 # has no meaning; the flow is floored at this fraction of the local Couette flow omega R h L / 2.
 Q_FLOOR_FRACTION = 0.05

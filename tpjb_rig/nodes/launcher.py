@@ -68,6 +68,8 @@ class RunPlan:
     domain_id: int
     nodes: tuple[str, ...]
     params: dict[str, dict] = field(default_factory=dict)
+    config_path: Path | None = None      # the merged, validated config the nodes read (run_dir/config.yaml)
+    config_text: str = ""                # its YAML, written by launch() before any node starts
 
 
 def run_stamp() -> str:
@@ -95,6 +97,9 @@ def check_rig_ranges(cfg) -> None:
     """Config values the simulator node accepts (its parameter ranges are narrower than the model's)."""
     from ..errors import ConfigError
 
+    for section in ("rotor", "bearing"):
+        if getattr(cfg, section) is None:
+            raise ConfigError(section, None, f"`run` needs a {section} section (the file {cfg.source} has none)")
     for key, value, lo, hi in (("simulation.speed_rpm", cfg.simulation.speed_rpm, 100.0, 30000.0),
                                ("simulation.unbalance", cfg.simulation.unbalance, 0.0, 1.0),
                                ("simulation.sample_rate", cfg.simulation.sample_rate, 100.0, 100000.0)):
@@ -115,15 +120,39 @@ class RunOptions:
     real_time_factor: float | None = None
 
 
+# simulation keys the rig reads; the others are for `simulate` and `sweep` (transient/sampled revolutions)
+RIG_SIMULATION_KEYS = ("simulation.speed_rpm", "simulation.unbalance", "simulation.sample_rate")
+
+
+def check_overrides(model: str, overrides) -> None:
+    """Every --set must reach the model the run uses: a key it would ignore is an error naming the key and why."""
+    from ..errors import ConfigError
+    from ..model.linear_rotor import CONFIG_KEYS
+    from ..model.params import parse_overrides
+
+    for key in parse_overrides(overrides):
+        if key.startswith("simulation.") and key not in RIG_SIMULATION_KEYS:
+            raise ConfigError(key, None, f"not used by `run` (the rig reads {', '.join(RIG_SIMULATION_KEYS)}; "
+                                         "revolution counts are for `simulate` and `sweep`)")
+        if model == "linear" and not key.startswith("simulation.") and not any(
+                key == k or key.startswith(k + ".") for k in CONFIG_KEYS):
+            raise ConfigError(key, None, "not used by the linear stand-in model (it reads "
+                                         f"{', '.join(CONFIG_KEYS)}); use --model tpjb")
+
+
 def make_plan(options: RunOptions, cfg) -> RunPlan:
-    """Paths, domain, viewer and per-node parameters of this run."""
+    """Paths, domain, viewer and per-node parameters of this run; the nodes read the merged config it carries."""
     mcap = Path(options.record) if options.record else REPO_ROOT / "runs" / run_stamp() / "rig.mcap"
     run_dir = mcap.parent
     viewer = options.viewer or default_viewer()
     nodes = parse_nodes(options.nodes)
+    if viewer == "none":
+        nodes = tuple(n for n in nodes if n != "rerun_bridge")   # no viewer: no bridge, nobody to wait for
     rrd = run_dir / "rig.rrd" if ("rerun_bridge" in nodes and viewer in ("rrd", "native", "web")) else None
     domain = options.domain_id if options.domain_id is not None else default_domain_id()
-    config = str(Path(cfg.source).resolve()) if getattr(cfg, "source", "") else ""
+    # the file plus every --set, validated: the nodes read this, so an override always reaches the model
+    config_path = run_dir / "config.yaml"
+    config = str(config_path)
     sim = {"model": options.model or "tpjb", "config": config, "duration": float(options.duration),
            "speed_rpm": float(cfg.simulation.speed_rpm), "unbalance": float(cfg.simulation.unbalance),
            "sample_rate": float(cfg.simulation.sample_rate), "surface": cfg.surface.model,
@@ -138,7 +167,33 @@ def make_plan(options: RunOptions, cfg) -> RunPlan:
               "rub_detector": {"use_sim_time": True},
               "rerun_bridge": {"use_sim_time": True, "viewer": viewer, "rrd_path": str(rrd) if rrd else "",
                                "config": config}}
-    return RunPlan(run_dir, mcap, rrd, viewer, int(domain), nodes, params)
+    return RunPlan(run_dir, mcap, rrd, viewer, int(domain), nodes, params, config_path, cfg.to_yaml())
+
+
+def prepare_run_dir(plan: RunPlan) -> None:
+    """The run directory exists and is writable, or a clear error naming --record (before any node starts)."""
+    try:
+        plan.run_dir.mkdir(parents=True, exist_ok=True)
+        probe = plan.run_dir / f".write-test.{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise TpjbRigError(f"--record {plan.mcap}: cannot write in {plan.run_dir} ({exc.strerror})") from None
+    if plan.mcap.is_dir():
+        raise TpjbRigError(f"--record {plan.mcap}: is a directory; give the MCAP file path")
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write a file so that a reader sees the old content or the whole new one, never a part (temp + rename)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def ros_args(params: dict) -> list[str]:
@@ -301,6 +356,8 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
     check_interfaces(env=env)                               # InterfaceMissing: a clear error, not silence
     log_dir = plan.run_dir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
+    if plan.config_path is not None:
+        write_atomic(plan.config_path, plan.config_text)
     announce(f"{', '.join(plan.nodes)} on ROS domain {plan.domain_id} (loopback), logs in {log_dir}")
     # install both handlers explicitly: a launcher started as a background job of a non-interactive shell
     # inherits SIGINT as "ignored", and Python then never turns Ctrl-C into KeyboardInterrupt

@@ -121,11 +121,8 @@ class SimulatorNode(Node):
             self.timer = self.create_timer(self.tick_period(), self.on_tick)
 
     def next_phase(self) -> float:
-        """Shaft angle at the next sample (keeps the phase across a stepper rebuild)."""
-        blk = getattr(self, "last_block", None)
-        if blk is None:
-            return 0.0
-        return float(blk.shaft_angle[-1] + 2.0 * math.pi * blk.speed_rpm[-1] / 60.0 / self.last_fs)
+        """Shaft angle at the next sample (keeps the phase across a stepper rebuild): the stepper's own."""
+        return float(self.stepper.phase)
 
     def ready(self) -> bool:
         """True once wait_for_node subscribes to every simulator topic and the probe nodes to /rig/probes."""

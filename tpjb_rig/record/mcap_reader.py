@@ -8,6 +8,40 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from ..errors import RecordingError
+
+MAGIC = b"\x89MCAP0\r\n"
+
+
+def check_mcap(path: str | Path) -> None:
+    """A readable, finished MCAP, or RecordingError naming the file and what is wrong (nothing else raised)."""
+    path = Path(path)
+    if not path.exists():
+        raise RecordingError(f"{path}: no such file")
+    if not path.is_file():
+        raise RecordingError(f"{path}: not a regular file")
+    size = path.stat().st_size
+    if size == 0:
+        raise RecordingError(f"{path}: empty file (0 bytes), not an MCAP recording")
+    try:
+        with open(path, "rb") as f:
+            head = f.read(len(MAGIC))
+            if head != MAGIC:
+                raise RecordingError(f"{path}: not an MCAP file (it does not start with the MCAP magic)")
+            if size <= len(MAGIC):
+                raise RecordingError(f"{path}: only the MCAP magic ({size} bytes): nothing was recorded")
+            f.seek(size - len(MAGIC))
+            if f.read(len(MAGIC)) != MAGIC:
+                raise RecordingError(f"{path}: truncated MCAP (no footer: its writer did not finish); "
+                                     f"recover it with `tpjb-rig recover {path}`")
+            f.seek(0)
+            if make_reader(f).get_summary() is None:
+                raise RecordingError(f"{path}: MCAP without a summary section (not indexed)")
+    except RecordingError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - on garbage the mcap reader raises McapError, OSError, struct.error, ...
+        raise RecordingError(f"{path}: corrupt MCAP ({type(exc).__name__}: {exc})") from None
+
 
 def topic_summary(path: str | Path) -> dict[str, dict]:
     """topic -> {type, count, first_ns, last_ns, rate_hz} from the summary (statistics + chunk indexes)."""

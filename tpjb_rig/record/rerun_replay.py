@@ -7,7 +7,7 @@ from pathlib import Path
 import rerun as rr
 
 from ..errors import TpjbRigError
-from .mcap_reader import iter_messages
+from .mcap_reader import check_mcap, iter_messages
 from .rerun_blueprint import make_blueprint
 from .rerun_viewer import new_recording
 from .rig_logger import RigLogger
@@ -30,8 +30,14 @@ def mcap_to_rrd(mcap_path: str | os.PathLike, out: str | os.PathLike, clearance:
     mcap_path, out = Path(mcap_path), Path(out)
     if not mcap_path.is_file():
         raise TpjbRigError(f"MCAP file '{mcap_path}' does not exist")
+    check_mcap(mcap_path)                      # before the .rrd exists: a bad input leaves nothing behind
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise TpjbRigError(f"--out {out}: cannot create its directory ({exc.strerror})") from None
+    if out.is_dir() or not os.access(out.parent, os.W_OK):
+        raise TpjbRigError(f"--out {out}: not a writable file path")
     rec = new_recording()
-    out.parent.mkdir(parents=True, exist_ok=True)
     rec.save(str(out), default_blueprint=make_blueprint())
     problem = None
     counts: dict[str, int] = {}
