@@ -16,12 +16,17 @@ recomputed. Layout:
 Point file: attrs (parameter, value, speed_rpm, unbalance, direction, chain, position, status, message, regime,
 period, k_01, mean_impact_force, restarted, seed, final_phase) and groups poincare/, spectrum/, excerpt/, final_state;
 `provenance/` attrs (written_at, worker, compute_seconds) are the only content that differs between two runs.
+Integrity attrs: `index`, `spec_sha256` (the store's spec) and `complete` (written last). On resume every point
+file is checked (it opens, its spec hash, direction, index and grid value match its slot, the marker is there);
+one that fails is set aside as `<index>.h5.bad` and its point recomputed, with a line saying so.
 """
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -97,6 +102,57 @@ class SweepStore:
         return cls(root, json.loads(spec_path.read_text()))
 
     # ------------------------------------------------------------------ points
+    def spec_sha256(self) -> str:
+        """Hash of the stored spec: a point file carries it, so a file of another sweep is recognised."""
+        return hashlib.sha256(json.dumps(self.spec, sort_keys=True).encode()).hexdigest()
+
+    def check_point(self, direction: str, index: int) -> str | None:
+        """Why the point file in this slot cannot be used (None if it can)."""
+        path = self.point_path(direction, index)
+        try:
+            with h5py.File(path, "r") as f:
+                a = f.attrs
+                if not bool(a.get("complete", False)):
+                    return "no completeness marker (written by a killed or older writer)"
+                if str(a.get("spec_sha256", "")) != self.spec_sha256():
+                    return "belongs to another sweep (spec hash differs)"
+                if _py(a.get("direction")) != direction or int(a.get("index", -1)) != index:
+                    return (f"holds point {_py(a.get('direction'))}/{_py(a.get('index'))}, "
+                            f"not {direction}/{index}")
+                if not (0 <= index < len(self.spec["values"])) or float(a["value"]) != float(self.spec["values"][index]):
+                    return f"value {_py(a.get('value'))} is not grid point {index}"
+                for group in ("poincare", "spectrum", "excerpt", "classification", "provenance"):
+                    if group not in f:
+                        return f"group {group}/ missing"
+        except (OSError, KeyError, ValueError, TypeError) as exc:
+            return f"unreadable ({type(exc).__name__}: {exc})"
+        return None
+
+    def verify(self, report=None) -> list[tuple[str, int, str]]:
+        """Check every point file; set aside (`.bad`) the ones that fail, so they are recomputed; returns them."""
+        report = report or (lambda text: print(text, file=sys.stderr, flush=True))
+        bad = []
+        for d in DIRECTIONS:
+            folder = self.root / "points" / d
+            if not folder.exists():
+                continue
+            for tmp in folder.glob("*.h5.tmp"):       # a write a killed client never renamed
+                tmp.unlink(missing_ok=True)
+            for path in sorted(folder.glob("*.h5")):
+                try:
+                    index = int(path.stem)
+                except ValueError:
+                    reason, index = "not a point file name", -1
+                else:
+                    reason = self.check_point(d, index)
+                if reason is None:
+                    continue
+                os.replace(path, path.with_name(path.name + ".bad"))
+                bad.append((d, index, reason))
+                report(f"sweep store {self.root}: point file {d}/{path.name} {reason}; set aside as "
+                       f"{path.name}.bad, the point is recomputed")
+        return bad
+
     def point_path(self, direction: str, index: int) -> Path:
         return self.root / "points" / direction / f"{index:05d}.h5"
 
@@ -136,6 +192,10 @@ class SweepStore:
             p.attrs["written_at"] = time.time()
             p.attrs["worker"] = r.worker
             p.attrs["compute_seconds"] = r.compute_seconds
+            f.attrs["index"] = int(r.index)
+            f.attrs["spec_sha256"] = self.spec_sha256()
+            f.flush()
+            f.attrs["complete"] = True          # last: a file without it was cut short
             f.flush()
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())

@@ -339,6 +339,7 @@ def run_sweep(spec: dict, out: str | Path, scheduler: str | None = None, n_worke
     of n_workers processes (default: the cores), 1 thread each; n_workers = 0 runs the points in this process."""
     store = SweepStore.open(out, spec)
     spec = store.spec
+    store.verify()                          # a corrupt, foreign or misplaced point file is recomputed, not trusted
     chains = [_Chain(d, c, chain_order(spec, d, c), store) for d in spec["directions"]
               for c in range(len(spec["chains"]))]
     todo = sum(len(c.todo) for c in chains)
