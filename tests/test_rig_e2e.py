@@ -118,14 +118,39 @@ def test_malformed_config_names_the_key_before_any_node_starts(tmp_path, edit, e
     assert not run_dir.exists()                             # nothing was started or written
 
 
-def test_a_node_that_dies_is_reported_and_the_run_fails(tmp_path):
+def test_a_record_path_that_is_a_directory_is_an_error_before_any_node_starts(tmp_path):
     run_dir = tmp_path / "run"
-    (run_dir / "rig.mcap").mkdir(parents=True)              # the recorder cannot open its file
+    (run_dir / "rig.mcap").mkdir(parents=True)              # the recorder could not open its file
     out = run_cli(["run", "--model", "linear", "--duration", "2", "--viewer", "none", "--nodes",
                    "simulator,recorder", "--record", str(run_dir / "rig.mcap"), "--domain-id",
                    str(next_domain_id())], next_domain_id(), timeout=120)
-    assert out.returncode == 1
-    assert "node 'recorder' exited with code" in out.stderr and "IsADirectoryError" in out.stderr
+    assert out.returncode == 2
+    assert "is a directory" in out.stderr and str(run_dir / "rig.mcap") in out.stderr
+    assert not (run_dir / "logs").exists()                  # no node was started
+
+
+def test_a_node_that_dies_is_reported_and_the_run_fails(tmp_path):
+    import psutil
+
+    domain = next_domain_id()
+    proc = popen_cli(["run", "--model", "linear", "--duration", "60", "--viewer", "none", "--record",
+                      str(tmp_path / "rig.mcap"), "--domain-id", str(domain)], domain)
+    victim = None
+    deadline = time.monotonic() + 60
+    while victim is None and time.monotonic() < deadline and proc.poll() is None:
+        for child in psutil.Process(proc.pid).children(recursive=True):
+            try:
+                if "tpjb_rig.nodes.fft_monitor" in child.cmdline() and (tmp_path / "rig.mcap").exists():
+                    victim = child
+            except psutil.Error:
+                pass
+        time.sleep(0.2)
+    assert victim is not None, "fft_monitor never started"
+    time.sleep(1.0)
+    victim.kill()                                           # SIGKILL, as a crash would
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    assert "node 'fft_monitor' exited with code -9" in err
 
 
 def test_a_reliable_subscriber_to_the_best_effort_probes_is_reported_by_the_run(tmp_path):
