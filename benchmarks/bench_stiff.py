@@ -20,8 +20,7 @@ from scipy.integrate import BDF
 
 from tpjb_rig.model import stiff_nb as nb
 from tpjb_rig.model.stiff import FastIntegrator
-
-RPM = 2 * math.pi / 60.0
+from tpjb_rig.model.units import RPM
 
 
 def stand_in(speed_rpm: float):
