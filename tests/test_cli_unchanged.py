@@ -85,13 +85,12 @@ def test_help_text_is_unchanged(args, golden, tmp_path):
         golden[key] = {"code": code, "stdout": out}
         return
     assert code == golden[key]["code"]
-    if args == ["--help"]:
-        # commands added since the golden was recorded may join the list; every old line stays as it was
-        old = [line for line in golden[key]["stdout"].splitlines() if not line.startswith(("usage:", "  {"))]
-        new = out.splitlines()
-        assert [line for line in old if line not in new] == []
-        return
-    assert out == golden[key]["stdout"]
+    # options and commands added since the golden was recorded may join (and re-wrap the usage block, which
+    # ends at the first blank line); every other line of the old text stays exactly as it was
+    old = golden[key]["stdout"].split("\n\n", 1)[1].splitlines()
+    new = out.split("\n\n", 1)[1].splitlines()
+    assert [line for line in old if line not in new and not line.lstrip().startswith("{")] == []
+
 
 
 @pytest.mark.ros

@@ -18,7 +18,23 @@ def add_parsers(sub) -> None:
                    help="linear isotropic undamped supports of K at both journals")
     g.add_argument("--speed", type=float, default=None, metavar="RPM", help="supports = linearised TPJBs at this speed")
     p.add_argument("--n", type=int, default=8, help="number of frequencies to print")
+    p.add_argument("--damped", action="store_true",
+                   help="damped modes: frequency, damping ratio, log decrement, whirl (TPJBs with pad tilt DOFs)")
     p.set_defaults(handler=run_modes)
+
+    p = sub.add_parser("campbell", help="Campbell diagram and stability map of the damped modes over speed")
+    add_common(p)
+    p.add_argument("--from", dest="start", type=float, required=True, metavar="RPM")
+    p.add_argument("--to", dest="stop", type=float, required=True, metavar="RPM")
+    p.add_argument("--step", type=float, required=True, metavar="RPM")
+    p.add_argument("--support-stiffness", type=float, default=None, metavar="K_N_per_m",
+                   help="linear isotropic undamped supports instead of the TPJBs")
+    p.add_argument("--reduced", action="store_true", help="TPJBs as synchronously reduced 2x2 K, C (no pad DOFs)")
+    p.add_argument("--n", type=int, default=8, help="modes per speed (default 8)")
+    p.add_argument("--operating", default=None, metavar="MIN:MAX",
+                   help="operating speed range for the API 684 margins (default: simulation.speed_rpm)")
+    p.add_argument("--out", default=None, metavar="DIR", help="write campbell.png, stability.png, campbell.json")
+    p.set_defaults(handler=run_campbell)
 
     p = sub.add_parser("bearing", help="one bearing's static equilibrium, K and C")
     add_common(p)
@@ -46,6 +62,8 @@ def add_parsers(sub) -> None:
 def run_modes(args) -> int:
     """Natural frequencies (Hz): isotropic linear supports of K, or the linearised TPJBs at a speed."""
     from ..model.operating_point import supported_frequencies
+    if args.damped:
+        return run_damped_modes(args)
     f, support = supported_frequencies(load_cfg(args), speed_rpm=args.speed, support_stiffness=args.support_stiffness,
                                        n=args.n)
     f = [float(x) for x in f]
@@ -54,6 +72,90 @@ def run_modes(args) -> int:
                                               f" at {args.speed:g} rpm")]
     lines += [f"  mode {i + 1}: {x:10.3f} Hz" for i, x in enumerate(f)]
     emit(args, {"support": support, "frequencies_hz": f}, lines)
+    return 0
+
+
+def _linear_model_at(args, cfg):
+    """speed -> LinearModel for the chosen supports (TPJBs with pads, reduced TPJBs, or linear springs)."""
+    from ..errors import ConfigError
+    from ..model import eigen
+    if args.support_stiffness is not None:
+        from ..model.rotor import Rotor
+        if not args.support_stiffness >= 0:
+            raise ConfigError("--support-stiffness", args.support_stiffness, ">= 0 N/m")
+        rotor = Rotor.from_config(cfg)
+        return lambda s: eigen.on_linear_supports(rotor, args.support_stiffness, s)
+    if cfg.bearing is None or cfg.rotor is None:
+        raise ConfigError("bearing", None, "damped modes on the TPJBs need rotor and bearing sections "
+                                           "(or use --support-stiffness)")
+    from ..model.system import RotorBearingSystem
+    system = RotorBearingSystem(cfg)
+    return lambda s: eigen.on_tpjbs(system, s, pads=not getattr(args, "reduced", False))
+
+
+def run_damped_modes(args) -> int:
+    """`modes --damped`: damped frequency, damping ratio, log decrement and whirl of the first n modes."""
+    from ..errors import ConfigError
+    cfg = load_cfg(args)
+    speed = args.speed if args.speed is not None else 0.0
+    if args.speed is None and args.support_stiffness is None:
+        raise ConfigError("--speed", None, "`modes --damped` needs --speed RPM (TPJBs) or --support-stiffness K")
+    if args.speed is not None and not args.speed > 0:
+        raise ConfigError("--speed", args.speed, "> 0 rpm")
+    if not 1 <= args.n <= 200:
+        raise ConfigError("--n", args.n, "1 .. 200")
+    model = _linear_model_at(args, cfg)(speed)
+    modes = model.modes(args.n)
+    lines = [f"damped modes: {model.description} at {speed:g} rpm"]
+    lines += [f"  mode {i + 1}: {m.frequency_hz:10.3f} Hz  zeta {m.damping_ratio:+.4f}  log dec {m.log_decrement:+.4f}"
+              f"  {m.whirl}{'  (pad mode)' if m.pad_participation > 0.5 else ''}" for i, m in enumerate(modes)]
+    emit(args, {"speed_rpm": speed, "model": model.description, "modes": [m.as_dict() for m in modes]}, lines)
+    return 0
+
+
+def run_campbell(args) -> int:
+    """Damped modes over a speed grid: Campbell diagram, stability map, critical speeds and API 684 margins."""
+    from ..analysis.sweeps import grid
+    from ..errors import ConfigError
+    from ..model import eigen
+    cfg = load_cfg(args)
+    speeds = grid(args.start, args.stop, args.step, "speed")
+    if min(speeds) <= 0:
+        raise ConfigError("--from", args.start, "> 0 rpm")
+    if not 1 <= args.n <= 50:
+        raise ConfigError("--n", args.n, "1 .. 50")
+    if args.operating:
+        try:
+            lo, hi = (float(x) for x in args.operating.split(":"))
+        except ValueError:
+            raise ConfigError("--operating", args.operating, "MIN:MAX in rpm, e.g. 9000:11000") from None
+        if not 0 < lo <= hi:
+            raise ConfigError("--operating", args.operating, "0 < MIN <= MAX")
+    else:
+        lo = hi = float(cfg.simulation.speed_rpm)
+    model_at = _linear_model_at(args, cfg)
+    res = eigen.campbell(model_at, speeds, args.n)
+    crit = eigen.critical_speeds(res, 1.0)
+    for c in crit:
+        c["api684"] = eigen.api684_separation_margin(c["speed_rpm"], c["damping_ratio"], (lo, hi))
+    unstable = [{"speed_rpm": s, "mode": j + 1, "frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio}
+                for s, row in zip(res["speeds_rpm"], res["modes"]) for j, m in enumerate(row) if m.damping_ratio < 0]
+    payload = {"model": model_at(speeds[0]).description, "operating_rpm": [lo, hi], "speeds_rpm": res["speeds_rpm"],
+               "modes": [[m.as_dict() for m in row] for row in res["modes"]], "critical_speeds": crit,
+               "unstable": unstable}
+    files = []
+    if args.out:
+        from ..analysis.campbell_plot import write_campbell
+        files = write_campbell(res, crit, (lo, hi), args.out, payload)
+        payload["files"] = [str(f) for f in files]
+    lines = [f"Campbell: {payload['model']}, {len(speeds)} speeds {speeds[0]:g}-{speeds[-1]:g} rpm"]
+    lines += [f"  critical speed {c['speed_rpm']:8.0f} rpm  mode {c['mode']} ({c['whirl']}), zeta {c['damping_ratio']:.4f}"
+              f", AF {c['api684']['amplification_factor']:.1f}, margin {c['api684']['margin_percent']:.1f} % "
+              f"(required {c['api684']['required_percent']:.1f} %) {'ok' if c['api684']['ok'] else 'NOT MET'}"
+              for c in crit]
+    lines.append(f"  unstable modes at {len(unstable)} (speed, mode) points" if unstable else "  all modes stable")
+    lines += [f"  wrote {f}" for f in files]
+    emit(args, payload, lines)
     return 0
 
 
