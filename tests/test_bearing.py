@@ -377,3 +377,16 @@ def test_without_the_shear_moment_the_pad_moment_is_the_normal_stress_moment():
     assert np.allclose(M, b.evaluate_reference(*st)[2], rtol=1e-10)
     full = TPJB.from_config(paper_cfg(), shear_moment=True).evaluate(*st)[2]
     assert np.all(full < M)   # the pad drag (along +theta, inboard of the pivot) adds a negative moment
+
+
+def test_operating_point_reports_the_coefficients_with_and_without_pad_inertia():
+    """The pad inertia J_p in the synchronous reduction matters more at high speed and vanishes with J_p."""
+    from tpjb_rig.model.operating_point import bearing_operating_point
+    from tpjb_rig.model.params import load_config
+
+    def rel(speed, extra=()):
+        op = bearing_operating_point(load_config(None, ["thd.enabled=false", *extra]), speed)
+        return abs(op.K_pad_inertia[1, 1] - op.K[1, 1]) / op.K[1, 1]
+
+    assert rel(14300.0) > rel(3000.0) > 0.0
+    assert rel(14300.0, ["bearing.pad_inertia=1e-9"]) < 1e-6

@@ -43,9 +43,10 @@ def _run(args, tmp):
 def _close(a, b, path="") -> list[str]:
     """Differences between two JSON values; floats within 1e-9 relative (the model may reorder sums)."""
     if isinstance(a, dict) and isinstance(b, dict):
-        if a.keys() != b.keys():
-            return [f"{path}: keys {sorted(a)} != {sorted(b)}"]
-        return [d for k in a for d in _close(a[k], b[k], f"{path}.{k}")]
+        # a: now, b: golden. Fields added since may join; every golden field keeps its value
+        if not b.keys() <= a.keys():
+            return [f"{path}: keys {sorted(b.keys() - a.keys())} are gone"]
+        return [d for k in b for d in _close(a[k], b[k], f"{path}.{k}")]
     if isinstance(a, list) and isinstance(b, list):
         if len(a) != len(b):
             return [f"{path}: length {len(a)} != {len(b)}"]

@@ -173,6 +173,8 @@ def run_bearing(args) -> int:
         "pad_load_N": op.pad_load.tolist(), "force_balance_N": list(op.force),
         "power_loss_W": op.power_loss,
         "K_N_per_m": op.K.tolist(), "C_N_s_per_m": op.C.tolist(),
+        "K_with_pad_inertia_N_per_m": op.K_pad_inertia.tolist(),
+        "C_with_pad_inertia_N_s_per_m": op.C_pad_inertia.tolist(),
         "C_b_um": op.C_b * 1e6, "C_p_um": op.C_p * 1e6,
     }
     if op.T_max is not None:
@@ -192,8 +194,11 @@ def run_bearing(args) -> int:
         if op.T_max is not None:
             row += f", T_max {out['pad_T_max_C'][k]:5.1f} C"
         lines.append(row)
-    lines.append("  K [N/m]   = " + np.array2string(op.K, precision=4))
+    lines.append("  K [N/m]   = " + np.array2string(op.K, precision=4) + "   (synchronous, pads massless)")
     lines.append("  C [N s/m] = " + np.array2string(op.C, precision=4))
+    lines.append("  K [N/m]   = " + np.array2string(op.K_pad_inertia, precision=4)
+                 + "   (synchronous, with the pad inertia J_p, as the simulator integrates)")
+    lines.append("  C [N s/m] = " + np.array2string(op.C_pad_inertia, precision=4))
     emit(args, out, lines)
     return 0
 

@@ -27,8 +27,10 @@ class BearingOperatingPoint:
     pad_load: np.ndarray           # N, per pad
     force: tuple[float, float]     # N, bearing force (F_X, F_Y) at the equilibrium
     power_loss: float              # W, journal friction power
-    K: np.ndarray                  # N/m, 2x2 reduced stiffness
+    K: np.ndarray                  # N/m, 2x2 reduced stiffness (Lund, synchronous, pads massless)
     C: np.ndarray                  # N s/m, 2x2 reduced damping
+    K_pad_inertia: np.ndarray | None = None   # the same with the pad inertia J_p in the reduction (as integrated)
+    C_pad_inertia: np.ndarray | None = None
     T_max: np.ndarray | None = None  # degC per pad (THD only)
     T_in: np.ndarray | None = None
     T_out: np.ndarray | None = None
@@ -80,12 +82,14 @@ def bearing_operating_point(cfg, speed_rpm: float, load: float | None = None) ->
         mu = cfg.lubricant.mu_ref
         eq = brg.static_equilibrium((0.0, -W), omega, mu)
     K, C = brg.reduced_coefficients(eq, omega, mu)
+    K_J, C_J = brg.reduced_coefficients(eq, omega, mu, pad_inertia=True) if not brg.locked else (K, C)
     F_X, F_Y, _M, diag = brg.evaluate(eq.X, eq.Y, 0.0, 0.0, np.asarray(eq.delta), np.zeros(brg.n_pads), omega, mu)
     point = BearingOperatingPoint(
         speed_rpm=float(speed_rpm), load=W, isoviscous=not cfg.thd.enabled, X=float(eq.X), Y=float(eq.Y),
         C_b=brg.C_b, C_p=brg.C_p, delta=np.asarray(eq.delta, dtype=float), h_min=np.asarray(diag[:, D_HMIN]),
         p_max=np.asarray(diag[:, D_PMAX]), pad_load=np.asarray(diag[:, D_HYDRO]), force=(F_X, F_Y + 0.0),
-        power_loss=float(-omega * brg.R_j * np.sum(diag[:, D_FRICTION])), K=np.asarray(K), C=np.asarray(C))
+        power_loss=float(-omega * brg.R_j * np.sum(diag[:, D_FRICTION])), K=np.asarray(K), C=np.asarray(C),
+        K_pad_inertia=np.asarray(K_J), C_pad_inertia=np.asarray(C_J))
     if thd_res is not None:
         point.T_max, point.T_in, point.T_out = (np.asarray(thd_res.T_max), np.asarray(thd_res.T_in),
                                                 np.asarray(thd_res.T_out))
