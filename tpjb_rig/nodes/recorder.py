@@ -1,21 +1,28 @@
 """Recorder node: raw (CDR) best-effort subscriptions to every rig topic -> one rosbag2-style MCAP file.
 
 Log time = sim time (node clock with use_sim_time), publish time = the DDS source timestamp, like rosbag2.
+Chunks hold at most 0.25 s of sim time and 1 s of wall time, so a kill -9 loses at most the open chunk; a write that
+fails (disk full) cuts the file back to its last complete chunk and stops the node with EXIT_STORAGE, for the
+launcher to recover (tpjb_rig.record.mcap_recover).
 Run: python -m tpjb_rig.nodes.recorder --ros-args -p path:=runs/x/rig.mcap -p use_sim_time:=true
 """
 from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from ..record.atomic import free_space_text, write_text_atomic
 from ..record.mcap_writer import Rosbag2McapWriter
 from .common import RECORD_QOS, TOPICS, declare_string, msg_class, qos_yaml_entries, run_node, type_hash_text
 
 REPORT_PREFIX = "TPJB_RECORDER_REPORT "
+EXIT_STORAGE = 3          # the recording could not be written (disk full, I/O error): the launcher recovers it
+FLUSH_CHECK_S = 0.25      # wall s between checks of the open chunk's age
+MAX_CHUNK_WALL_S = 1.0    # a chunk is written after at most this much wall time (a slow simulator)
 
 
 class RecorderNode(Node):
@@ -29,6 +36,8 @@ class RecorderNode(Node):
         self.writer = Rosbag2McapWriter(self.path)
         self.latency_ns: list[int] = []
         self.errors: list[str] = []
+        self.storage_error = ""
+        self.exit_code, self.done = 0, False
         self.subs = []
         for topic in [t.strip() for t in (topics or ",".join(TOPICS)).split(",") if t.strip()]:
             if topic not in TOPICS:
@@ -36,16 +45,50 @@ class RecorderNode(Node):
             self.subs.append(self.create_subscription(
                 msg_class(TOPICS[topic][0]), topic, lambda data, info, t=topic: self.on_message(t, data, info),
                 RECORD_QOS, raw=True))
+        self.flush_timer = self.create_timer(FLUSH_CHECK_S, self.on_flush_timer,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording {len(self.subs)} topics to {self.path}")
 
     def on_message(self, topic: str, data: bytes, info) -> None:
         """Write the CDR bytes: log time = sim time now, publish time = source timestamp."""
-        if topic not in self.writer.channels:
-            self.register(topic)
-        sent, received = int(info["source_timestamp"]), int(info["received_timestamp"])
-        self.writer.write(topic, data, self.get_clock().now().nanoseconds, sent)
+        if self.done:
+            return
+        try:
+            if topic not in self.writer.channels:
+                self.register(topic)
+            sent, received = int(info["source_timestamp"]), int(info["received_timestamp"])
+            self.writer.write(topic, data, self.get_clock().now().nanoseconds, sent)
+        except OSError as exc:
+            self.storage_failed(exc)
+            return
         if sent > 0 and received >= sent:
             self.latency_ns.append(received - sent)
+
+    def on_flush_timer(self) -> None:
+        """Write the open chunk once it is MAX_CHUNK_WALL_S old (bounds the loss in wall time too)."""
+        if self.done or self.writer.chunk_age() < MAX_CHUNK_WALL_S:
+            return
+        try:
+            self.writer.flush_chunk()
+        except OSError as exc:
+            self.storage_failed(exc)
+
+    def storage_failed(self, exc: OSError) -> None:
+        """Cut the file back to its last complete chunk (frees the space of the half-written one), say so, stop."""
+        free = free_space_text(self.writer.path.parent)
+        try:
+            self.writer.abort()
+        except OSError:
+            pass
+        self.storage_error = (f"cannot write {self.path}: {exc.strerror or exc} ({free}); recording stopped at sim "
+                              f"time {self.get_clock().now().nanoseconds * 1e-9:.3f} s, the file ends at its last "
+                              f"complete chunk ({self.writer.chunks_written} chunks) and needs `tpjb-rig recover`")
+        self.errors.append(self.storage_error)
+        self.exit_code, self.done = EXIT_STORAGE, True
+        try:
+            self.get_logger().error(self.storage_error)
+        except OSError:
+            pass
 
     def register(self, topic: str) -> None:
         """Channel with the offered QoS and type hash of the publishers seen now; flag a type mismatch."""
@@ -64,15 +107,28 @@ class RecorderNode(Node):
         stats = ({"mean_ms": float(lat.mean()), "p50_ms": float(np.percentile(lat, 50)),
                   "p99_ms": float(np.percentile(lat, 99)), "max_ms": float(lat.max())} if lat.size else {})
         return {"path": str(self.path), "counts": {t: ch["count"] for t, ch in self.writer.channels.items()},
-                "latency": stats, "errors": self.errors}
+                "latency": stats, "errors": self.errors, "storage_error": self.storage_error,
+                "finished": not self.storage_error, "chunks": self.writer.chunks_written,
+                "exit_code": self.exit_code}
 
     def close(self) -> None:
-        """Finish the MCAP with everything received so far; print/write the report."""
-        self.writer.close()
+        """Finish the MCAP with everything received so far; print/write the report (atomically)."""
+        try:
+            self.writer.close()
+        except OSError as exc:
+            if not self.storage_error:
+                self.storage_failed(exc)
         text = json.dumps(self.report())
-        if self.report_path:
-            Path(self.report_path).write_text(text + "\n")
-        print(REPORT_PREFIX + text, flush=True)
+        try:
+            if self.report_path:
+                write_text_atomic(self.report_path, text + "\n")
+        except OSError as exc:
+            self.get_logger().error(f"cannot write {self.report_path}: {exc.strerror or exc} "
+                                    f"({free_space_text(self.report_path)})")
+        try:
+            print(REPORT_PREFIX + text, flush=True)
+        except OSError:
+            pass
 
 
 def main(args=None) -> int:

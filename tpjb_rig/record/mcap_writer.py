@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import re
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -83,17 +84,99 @@ def qos_yaml(entries: list[dict]) -> str:
     return yaml.safe_dump(entries, sort_keys=False, default_flow_style=False) if entries else ""
 
 
+CHUNK_SPAN_NS = 250_000_000    # a chunk holds at most 0.25 s of log (= sim) time: what a kill -9 can lose
+CHUNK_MAX_BYTES = 4 << 20      # and at most 4 MiB uncompressed (bounds the recorder's memory at high rates)
+
+
+def bag_metadata(file_name: str, topics: list[dict], t_min: int | None, t_max: int | None) -> dict:
+    """The complete BagMetadata (v9) of one file, as rosbag2 serialises it (without the wrapper key).
+
+    `topics`: [{name, type, qos (offered_qos_profiles entries), hash, count}] in channel order.
+    """
+    start = t_min or 0
+    duration = (t_max - t_min) if t_min is not None and t_max is not None else 0
+    count = sum(t["count"] for t in topics)
+    return {
+        "version": 9,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": count,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": t["name"], "type": t["type"], "serialization_format": "cdr",
+                                "offered_qos_profiles": t["qos"], "type_description_hash": t["hash"]},
+             "message_count": t["count"]}
+            for t in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [file_name],
+        "files": [{"path": file_name, "starting_time": {"nanoseconds_since_epoch": start},
+                   "duration": {"nanoseconds": duration}, "message_count": count}],
+        "custom_data": None,
+        "ros_distro": "jazzy",
+    }
+
+
+def bag_metadata_record(metadata: dict) -> dict[str, str]:
+    """The `rosbag2` metadata record's content: {serialized_metadata: YAML of the BagMetadata}."""
+    return {"serialized_metadata": yaml.safe_dump(metadata, sort_keys=False, default_flow_style=False)}
+
+
+class WholeWriteFile:
+    """Unbuffered output file whose write() writes everything or raises (mcap's Writer ignores short writes).
+
+    Nothing is held in a user-space buffer, so a kill -9 loses only what the mcap Writer itself holds (the open
+    chunk); `good_offset` is the end of the last fully written chunk group, where the file can be cut back to.
+    """
+
+    def __init__(self, path: Path):
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        self.offset = 0
+        self.good_offset = 0
+
+    def write(self, data) -> int:
+        view = memoryview(data).cast("B")
+        while view.nbytes:
+            n = os.write(self.fd, view)      # OSError (ENOSPC, EIO, ...) propagates; a short write continues
+            self.offset += n
+            view = view[n:]
+        return len(data)
+
+    def tell(self) -> int:
+        return self.offset
+
+    def flush(self) -> None:
+        pass
+
+    def mark_good(self) -> None:
+        self.good_offset = self.offset
+
+    def cut_back(self) -> None:
+        """Drop a half-written chunk (frees its space on a full disk)."""
+        os.ftruncate(self.fd, self.good_offset)
+        self.offset = self.good_offset
+
+    def close(self) -> None:
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+
 class Rosbag2McapWriter:
     """One bare .mcap file, chunked, with schemas/channels registered on first use and rosbag2 metadata at close."""
 
     def __init__(self, path: str | Path, compression: str = "zstd"):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, "wb")
+        self._file = WholeWriteFile(self.path)
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
-        self._writer = Writer(self._file, compression=comp,
+        self._writer = Writer(self._file, compression=comp, chunk_size=CHUNK_MAX_BYTES,
                               index_types=IndexType.CHUNK | IndexType.MESSAGE | IndexType.METADATA)
         self._writer.start(profile="ros2", library=LIBRARY)
+        self._file.mark_good()
+        self.chunk_start_ns: int | None = None       # log time of the open chunk's first message
+        self.chunk_opened_wall: float | None = None  # monotonic time of the open chunk's first message
+        self.chunks_written = 0
         self._schemas: dict[str, int] = {}
         self.channels: dict[str, dict] = {}   # topic -> {id, type, qos, hash, count, sequence}
         self.t_min: int | None = None
@@ -117,47 +200,64 @@ class Rosbag2McapWriter:
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """One CDR message on a registered topic; sequence = per-channel count."""
         ch = self.channels[topic]
+        if self.chunk_start_ns is not None and log_time_ns - self.chunk_start_ns >= CHUNK_SPAN_NS:
+            self.flush_chunk()
+        if self.chunk_start_ns is None:
+            self.chunk_start_ns, self.chunk_opened_wall = int(log_time_ns), time.monotonic()
         ch["count"] += 1
+        before = self._file.offset
         self._writer.add_message(ch["id"], log_time=int(log_time_ns), data=data,
                                  publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
                                  sequence=ch["count"])
+        if self._file.offset != before:     # the byte cap closed the chunk (this message included)
+            self._file.mark_good()
+            self.chunks_written += 1
+            self.chunk_start_ns = self.chunk_opened_wall = None
         self.t_min = log_time_ns if self.t_min is None else min(self.t_min, log_time_ns)
         self.t_max = log_time_ns if self.t_max is None else max(self.t_max, log_time_ns)
 
+    def flush_chunk(self) -> None:
+        """Write the open chunk and its message indexes now (the recorder also calls this on a wall-time timer)."""
+        self._writer.flush()
+        self._file.mark_good()
+        if self.chunk_start_ns is not None:
+            self.chunks_written += 1
+        self.chunk_start_ns = self.chunk_opened_wall = None
+
+    def chunk_age(self) -> float:
+        """Wall seconds since the open chunk got its first message (0 when none is open)."""
+        return time.monotonic() - self.chunk_opened_wall if self.chunk_opened_wall is not None else 0.0
+
     def bag_metadata(self) -> dict:
         """The complete BagMetadata (v9) of this file, as rosbag2 serialises it (without the wrapper key)."""
-        start = self.t_min or 0
-        duration = (self.t_max - self.t_min) if self.t_min is not None else 0
-        count = sum(ch["count"] for ch in self.channels.values())
-        return {
-            "version": 9,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": count,
-            "topics_with_message_count": [
-                {"topic_metadata": {"name": topic, "type": ch["type"], "serialization_format": "cdr",
-                                    "offered_qos_profiles": ch["qos"], "type_description_hash": ch["hash"]},
-                 "message_count": ch["count"]}
-                for topic, ch in self.channels.items()],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [self.path.name],
-            "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": duration}, "message_count": count}],
-            "custom_data": None,
-            "ros_distro": "jazzy",
-        }
+        topics = [{"name": topic, "type": ch["type"], "qos": ch["qos"], "hash": ch["hash"], "count": ch["count"]}
+                  for topic, ch in self.channels.items()]
+        return bag_metadata(self.path.name, topics, self.t_min, self.t_max)
 
     def close(self) -> None:
         """Write the rosbag2 metadata record, the summary (statistics, indexes) and the footer."""
         if self.closed:
             return
         self.closed = True
-        text = yaml.safe_dump(self.bag_metadata(), sort_keys=False, default_flow_style=False)
-        self._writer.add_metadata("rosbag2", {"serialized_metadata": text})
-        self._writer.finish()
-        self._file.close()
+        try:
+            self._writer.flush()   # every chunk before the metadata record: a file cut during close keeps them
+            self._writer.add_metadata("rosbag2", bag_metadata_record(self.bag_metadata()))
+            self._writer.finish()
+        finally:
+            self._file.close()
+
+    def abort(self) -> None:
+        """After a failed write (e.g. ENOSPC): cut the file back to its last complete chunk and close it, unfinished.
+
+        The file then ends at a chunk boundary; `mcap_recover.recover` adds the summary and footer.
+        """
+        if self.closed:
+            return
+        self.closed = True
+        try:
+            self._file.cut_back()
+        finally:
+            self._file.close()
 
     def __enter__(self) -> "Rosbag2McapWriter":
         return self

@@ -1,0 +1,48 @@
+"""Files written whole or not at all: a temporary file in the same directory, fsync, then rename over the target."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write `text` to `path` atomically; on any OSError (e.g. ENOSPC) the temporary file is removed and it re-raises,
+    so `path` is either its old content or the whole new text, never 0 bytes or half a file."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_json_atomic(path: str | Path, payload) -> None:
+    """JSON (indented, newline-terminated) written with `write_text_atomic`."""
+    write_text_atomic(path, json.dumps(payload, indent=2) + "\n")
+
+
+def free_space_text(path: str | Path) -> str:
+    """'12.0 KiB free of 3.0 MiB on /mnt/x' for the file system holding `path` (or its nearest existing parent)."""
+    p = Path(path)
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    try:
+        usage = shutil.disk_usage(p)
+    except OSError as exc:
+        return f"free space unknown ({exc.strerror or exc})"
+    return f"{human_bytes(usage.free)} free of {human_bytes(usage.total)} on {p}"
+
+
+def human_bytes(n: float) -> str:
+    """1536 -> '1.5 KiB'."""
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if abs(n) < 1024 or unit == "GiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    return f"{n:.1f} TiB"
