@@ -1,6 +1,7 @@
 """`tpjb-rig run`: validate the command line and the config, launch the rig, print its summary."""
 from __future__ import annotations
 
+import json
 import sys
 
 from ..errors import TpjbRigError
@@ -45,22 +46,43 @@ def run_rig(args) -> int:
     plan = make_plan(RunOptions(duration=args.duration, record=args.record, viewer=args.viewer, nodes=args.nodes,
                                 domain_id=args.domain_id, model=args.model,
                                 real_time_factor=args.real_time_factor), cfg)
-    outcome, problems = launch(plan, announce=lambda text: print(f"tpjb-rig run: {text}", flush=True))
+    progress_out = sys.stderr if args.json else sys.stdout     # --json: stdout holds the summary JSON only
+    outcome, problems = launch(plan, announce=lambda text: print(f"tpjb-rig run: {text}", file=progress_out,
+                                                                 flush=True))
     summary = summarize(plan, outcome)
-    print_summary(summary, plan)
-    for p in problems:
-        print(f"tpjb-rig run: error: {p}", file=sys.stderr)
+    for p in problems:                                       # the node that died first, then the summary
+        print(f"tpjb-rig run: error: {p}", file=sys.stderr, flush=True)
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print_summary(summary, plan)
+    return run_exit_code(summary, problems)
+
+
+def run_exit_code(summary: dict, problems: list[str]) -> int:
+    """1 if a node failed, 128 + signal number when stopped by Ctrl-C (130) or SIGTERM (143), else 0."""
     if problems:
         return 1
-    return 130 if outcome == "interrupted" else 0
+    if summary["outcome"] == "interrupted":
+        return 128 + int(summary.get("stop_signum") or 2)
+    return 0
 
 
 def print_summary(s: dict, plan) -> None:
     """Human-readable run summary."""
+    from ..nodes.run_status import status_lines
+
     sim = s.get("simulator", {})
-    print(f"\ntpjb-rig run: {s['outcome']}  (domain {s['domain_id']}, model {sim.get('model', '?')})")
-    print(f"  simulated {sim.get('sim_time', 0.0):.3f} s, achieved real-time factor "
-          f"{sim.get('real_time_factor', 0.0):.2f}")
+    print(f"\ntpjb-rig run: {s['outcome']}  (domain {s['domain_id']}, model {s.get('model') or '?'})")
+    for line in status_lines(s):
+        print(line)
+    simulated = f"{s['sim_time']:.3f} s" if s.get("sim_time") is not None else "? s"
+    source = "" if s.get("sim_time_source") in (None, "simulator report") else f" ({s['sim_time_source']})"
+    rtf = f"{s['real_time_factor']:.2f}" if s.get("real_time_factor") is not None else "?"
+    print(f"  simulated {simulated}{source}, achieved real-time factor {rtf}")
+    if s.get("mcap_error"):
+        print(f"  recording unreadable: {s['mcap_error']}")
     print(f"  {'topic':<20} {'type':<36} {'count':>7} {'rate Hz':>9} {'published':>10}")
     published = sim.get("counts", {})
     for topic, r in sorted(s.get("topics", {}).items()):

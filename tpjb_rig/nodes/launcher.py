@@ -18,12 +18,16 @@ from pathlib import Path
 
 from ..errors import TpjbRigError
 from .env import REPO_ROOT, VIEWER_PREFIX, check_interfaces, default_domain_id, ros_env
+from .run_status import (ProgressRelay, StopSignal, exit_text, losses, node_exit, recorded_span, recover_recording,
+                         report_from_log)
 
 ALL_NODES = ("recorder", "fft_monitor", "poincare_monitor", "rub_detector", "rerun_bridge", "simulator")
 # ROS node names of the probe consumers the simulator waits for before its first block
 PROBE_NODES = {"fft_monitor": "fft_monitor", "poincare_monitor": "poincare_monitor", "rub_detector": "rub_detector",
                "rerun_bridge": "rerun_bridge"}
 SIM_REPORT_PREFIX = "TPJB_SIMULATOR_REPORT "
+REC_REPORT_PREFIX = "TPJB_RECORDER_REPORT "
+PROGRESS_PREFIX = "TPJB_SIMULATOR_PROGRESS "
 GRACE_S = 2.0          # wall time for the last samples to reach the recorder after the simulator stops
 STOP_TIMEOUT_S = 15.0  # per node, SIGINT -> SIGTERM -> SIGKILL
 
@@ -31,14 +35,14 @@ STOP_TIMEOUT_S = 15.0  # per node, SIGINT -> SIGTERM -> SIGKILL
 class NodeFailed(TpjbRigError):
     """A rig node exited with an error (or before the run was over)."""
 
-    def __init__(self, node: str, message: str):
-        self.node = node
+    def __init__(self, node: str, message: str, code: int | None = None):
+        self.node, self.code = node, code
         super().__init__(message)
 
 
 def raise_interrupt(signum, frame) -> None:
-    """SIGTERM handler of the launcher: stop the run like Ctrl-C."""
-    raise KeyboardInterrupt
+    """SIGINT/SIGTERM handler of the launcher: stop the run (exit 128 + signum)."""
+    raise StopSignal(signum)
 
 
 @dataclass
@@ -68,6 +72,7 @@ class RunPlan:
     domain_id: int
     nodes: tuple[str, ...]
     params: dict[str, dict] = field(default_factory=dict)
+    status: dict = field(default_factory=dict)   # filled by launch: failed node, stop signal, recovery
 
 
 def run_stamp() -> str:
@@ -206,17 +211,20 @@ def viewer_line(bridge: NodeProcess | None) -> str | None:
 def watch(nodes: dict[str, NodeProcess], announce=print) -> str:
     """Block until the simulator finishes (returns 'finished') or another node dies (raises NodeFailed)."""
     announced = "rerun_bridge" not in nodes
+    progress = ProgressRelay(nodes["simulator"].log_path, PROGRESS_PREFIX) if "simulator" in nodes else None
     while True:
         if not announced and (line := viewer_line(nodes["rerun_bridge"])):
             announce(line)
             announced = True
+        for line in (progress.poll() if progress is not None else []):
+            announce(line)
         for name, node in nodes.items():
             code = node.proc.poll()
             if code is None:
                 continue
             if name == "simulator" and code == 0:
                 return "finished"
-            raise NodeFailed(name, f"node '{name}' exited with code {code}:\n{node.log_tail()}")
+            raise NodeFailed(name, f"node '{name}' {exit_text(code)}:\n{node.log_tail()}", code)
         time.sleep(0.1)
 
 
@@ -255,29 +263,77 @@ def last_message(mcap: Path, topic: str):
 
 
 def summarize(plan: RunPlan, outcome: str) -> dict:
-    """Topics, counts, rates, achieved real-time factor, regime, rub status, how to view."""
-    from ..record.mcap_reader import topic_summary
+    """Topics, counts, rates, achieved real-time factor, regime, rub status, how to view, and the run's status
+    (the node that died, the stop signal, the recording's recovery, what was lost).
 
+    Always writes summary.json (atomically), whatever the MCAP holds; a problem reading it becomes `mcap_error`.
+    """
     summary = {"outcome": outcome, "mcap": str(plan.mcap), "rrd": str(plan.rrd) if plan.rrd else None,
-               "domain_id": plan.domain_id, "simulator": read_json(plan.run_dir / "simulator.json"),
-               "recorder": read_json(plan.run_dir / "recorder.json"), "topics": {}}
+               "domain_id": plan.domain_id, "simulator": node_report(plan, "simulator", SIM_REPORT_PREFIX),
+               "recorder": node_report(plan, "recorder", REC_REPORT_PREFIX), "topics": {}}
+    summary.update(plan.status)
+    sim_time = float(summary["simulator"].get("sim_time") or 0.0)
     if plan.mcap.is_file():
         try:
-            sim_time = float(summary["simulator"].get("sim_time") or 0.0)
-            # messages per simulated second over the whole run (log time = sim time)
-            summary["topics"] = {t: {"type": r["type"], "count": r["count"],
-                                     "rate_hz": r["count"] / sim_time if sim_time > 0 else r["rate_hz"]}
-                                 for t, r in topic_summary(plan.mcap).items()}
-            poincare = last_message(plan.mcap, "/monitor/poincare")
-            rub = last_message(plan.mcap, "/monitor/rub")
-            summary["regime"] = {"channel": poincare.channel, "regime": poincare.regime,
-                                 "period": poincare.period} if poincare is not None else None
-            summary["rub"] = {"rub": bool(rub.rub), "score": float(rub.score),
-                              "flags": list(rub.flags)} if rub is not None else None
-        except ValueError as exc:
-            summary["mcap_error"] = str(exc)
-    (plan.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            summary.update(recording_summary(plan.mcap, sim_time))
+        except Exception as exc:  # noqa: BLE001 - any reader error (truncated, corrupt): reported, never a traceback
+            summary["mcap_error"] = f"{type(exc).__name__}: {exc}"
+    else:
+        summary["mcap_error"] = f"{plan.mcap}: no recording was written"
+    add_run_facts(summary, plan)
+    write_summary(plan.run_dir / "summary.json", summary)
     return summary
+
+
+def node_report(plan: RunPlan, name: str, prefix: str) -> dict:
+    """A node's JSON report; its log's report line if the file is missing (killed, disk full)."""
+    return read_json(plan.run_dir / f"{name}.json") or report_from_log(plan.run_dir / "logs" / f"{name}.log", prefix)
+
+
+def recording_summary(mcap: Path, sim_time: float) -> dict:
+    """Per-topic counts and rates (per simulated second: log time = sim time), last regime and rub status."""
+    from ..record.mcap_reader import topic_summary
+
+    per_topic = topic_summary(mcap)
+    topics = {t: {"type": r["type"], "count": r["count"],
+                  "rate_hz": r["count"] / sim_time if sim_time > 0 else r["rate_hz"]}
+              for t, r in per_topic.items()}
+    poincare = last_message(mcap, "/monitor/poincare")
+    rub = last_message(mcap, "/monitor/rub")
+    status = last_message(mcap, "/rig/status")
+    return {"topics": topics, "recorded_until_s": recorded_span(per_topic),
+            "last_status": {"sim_time": float(status.sim_time), "real_time_factor": float(status.real_time_factor),
+                            "state": status.state} if status is not None else None,
+            "regime": {"channel": poincare.channel, "regime": poincare.regime,
+                       "period": poincare.period} if poincare is not None else None,
+            "rub": {"rub": bool(rub.rub), "score": float(rub.score),
+                    "flags": list(rub.flags)} if rub is not None else None}
+
+
+def add_run_facts(summary: dict, plan: RunPlan) -> None:
+    """model, sim_time and real_time_factor even without the simulator's report (then from the recording), losses."""
+    sim = summary["simulator"]
+    status = summary.get("last_status") or {}
+    summary["model"] = sim.get("model") or plan.params.get("simulator", {}).get("model")
+    if sim.get("sim_time") is not None:
+        summary["sim_time"], summary["sim_time_source"] = float(sim["sim_time"]), "simulator report"
+    elif summary.get("recorded_until_s") is not None:
+        summary["sim_time"], summary["sim_time_source"] = summary["recorded_until_s"], "recording (no simulator report)"
+    else:
+        summary["sim_time"], summary["sim_time_source"] = None, "unknown (no simulator report, no recording)"
+    summary["real_time_factor"] = sim.get("real_time_factor", status.get("real_time_factor"))
+    summary["lost"] = losses(summary)
+
+
+def write_summary(path: Path, summary: dict) -> None:
+    """summary.json via a temporary file and a rename; a failure (disk full) is recorded in the returned dict."""
+    from ..record.atomic import free_space_text, write_json_atomic
+
+    try:
+        write_json_atomic(path, summary)
+    except OSError as exc:
+        summary.setdefault("errors", []).append(f"cannot write {path}: {exc.strerror or exc} "
+                                                f"({free_space_text(path)})")
 
 
 def check_node_modules(nodes) -> None:
@@ -312,12 +368,55 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
         for name in plan.nodes:
             nodes[name] = start_node(name, plan.params[name], env, log_dir)
         outcome = watch(nodes, announce)
+    except StopSignal as exc:
+        outcome = "interrupted"
+        plan.status.update(stop_signal=str(exc), stop_signum=exc.signum)
     except KeyboardInterrupt:
         outcome = "interrupted"
     except NodeFailed as exc:
         outcome, problems, dead = "failed", [str(exc)], exc.node
+        node_died(plan, exc, announce)
     finally:
+        signal.signal(signal.SIGTERM, note_signal(plan))   # a second signal must not cut the shutdown short
+        signal.signal(signal.SIGINT, note_signal(plan))
         problems += shutdown(nodes, GRACE_S if outcome != "failed" else 0.2, skip=dead)
+        ensure_recording_readable(plan, announce)
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)
     return outcome, problems
+
+
+def note_signal(plan: RunPlan):
+    """Signal handler during shutdown: remember the signal, keep stopping the nodes in order."""
+    def handler(signum, frame) -> None:
+        plan.status.setdefault("stop_signal", StopSignal(signum).args[0])
+        plan.status.setdefault("stop_signum", signum)
+    return handler
+
+
+def node_died(plan: RunPlan, exc: NodeFailed, announce) -> None:
+    """Say first which node died and how; if it was the recorder, recover its MCAP before stopping the rest."""
+    code = exc.code if exc.code is not None else 1
+    plan.status["failed_node"] = node_exit(exc.node, code)
+    announce(f"error: node '{exc.node}' {exit_text(code)}; stopping the run")
+    if exc.node == "recorder":
+        recover_now(plan, announce)
+
+
+def recover_now(plan: RunPlan, announce) -> None:
+    """Recover the MCAP in place (a valid indexed file with every complete chunk) and say what it holds."""
+    rec = recover_recording(plan.mcap)
+    plan.status["recovery"] = rec
+    if rec.get("error"):
+        announce(f"error: could not recover {plan.mcap}: {rec['error']}")
+    elif not rec.get("already_complete"):
+        announce(f"recovered {plan.mcap}: {sum(rec['messages'].values())} messages in {rec['chunks']} chunks up to "
+                 f"sim time {rec['end_s'] or 0.0:.3f} s (unfinished tail of {rec['tail_bytes']} bytes cut)")
+
+
+def ensure_recording_readable(plan: RunPlan, announce) -> None:
+    """After the nodes stopped: an MCAP still without its summary (the recorder failed late) is recovered too."""
+    from ..record.mcap_recover import is_complete
+
+    if "recovery" not in plan.status and plan.mcap.is_file() and not is_complete(plan.mcap):
+        recover_now(plan, announce)

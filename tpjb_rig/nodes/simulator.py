@@ -17,12 +17,14 @@ from rclpy.node import Node
 from ..errors import IntegrationDiverged, TpjbRigError
 from .common import (TOPICS, SIMULATOR_TOPICS, QosGuard, check_choices, declare_float, declare_int, declare_string,
                      msg_class, run_node)
+from ..record.atomic import free_space_text, write_text_atomic
 from ..record.messages import bearing_state_msg, clock_msg, keyphasor_msg, probe_block_msg, rig_status_msg
 
 CHOICES = {"surface": ("rough", "smooth"), "model": ("tpjb", "linear")}
 REBUILD = ("sample_rate", "surface", "model", "config")   # need a new model or stepper
 STATUS_PERIOD = 0.1                                       # s of sim time between RigStatus messages
 REPORT_PREFIX = "TPJB_SIMULATOR_REPORT "
+PROGRESS_PREFIX = "TPJB_SIMULATOR_PROGRESS "             # the line the launcher relays to the terminal
 
 
 def build_model(model: str, config: str, surface: str):
@@ -54,6 +56,7 @@ class SimulatorNode(Node):
         declare_string(self, "wait_for_node", "", "start once this node subscribes to every simulator topic")
         declare_string(self, "wait_for_probe_nodes", "", "comma-separated nodes to await on /rig/probes (monitors)")
         declare_float(self, "wait_timeout", 30.0, 0.0, 600.0, "s of wall time to wait for the awaited nodes")
+        declare_float(self, "progress_period", 3.0, 0.0, 3600.0, "wall s between progress lines on stdout; 0 = none")
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.qos = QosGuard(self)
@@ -64,6 +67,7 @@ class SimulatorNode(Node):
         self.blocks = self.samples = 0
         self.exit_code, self.done, self.error, self.wall_end = 0, False, "", None
         self.rev_offset, self.last_status_t = 0, -math.inf
+        self.last_progress_wall = time.monotonic()
         self.system = self.stepper = None
         self.rebuild(t0=0.0, phi0=0.0, keep_state=False)
         self.wall_start = self.wait_start = time.monotonic()
@@ -164,6 +168,7 @@ class SimulatorNode(Node):
             return
         self.last_block = blk
         self.publish_block(blk)
+        self.maybe_print_progress()
         duration = self.p("duration")
         if duration > 0.0 and self.stepper.t >= duration - 0.5 / self.p("sample_rate"):
             self.publish_status(self.stepper.t, "finished")
@@ -190,6 +195,17 @@ class SimulatorNode(Node):
             self.last_status_t = float(blk.t[0])
             ramping = abs(self.stepper.speed_rpm - self.p("speed_rpm")) > 1e-6
             self.publish_status(float(blk.t[0]), "ramping" if ramping else "running")
+
+    def maybe_print_progress(self) -> None:
+        """Every progress_period wall seconds: simulated time / duration and the achieved real-time factor."""
+        period = self.p("progress_period")
+        if period <= 0 or time.monotonic() - self.last_progress_wall < period:
+            return
+        self.last_progress_wall = time.monotonic()
+        try:
+            print(PROGRESS_PREFIX + progress_text(self.stepper.t, self.p("duration"), self.achieved_rtf()), flush=True)
+        except OSError:   # a full disk under the log: progress is not worth failing the run for
+            pass
 
     def achieved_rtf(self) -> float:
         """Simulated seconds per wall second since the pacing reference."""
@@ -223,9 +239,22 @@ class SimulatorNode(Node):
         self.wall_end = self.wall_end or time.monotonic()
         text = json.dumps(self.report())
         if self.p("report_path"):
-            Path(self.p("report_path")).write_text(text + "\n")
-        print(REPORT_PREFIX + text, flush=True)
+            try:
+                write_text_atomic(self.p("report_path"), text + "\n")
+            except OSError as exc:   # a full disk: the launcher still reads the report line of the log
+                self.get_logger().error(f"cannot write {self.p('report_path')}: {exc.strerror or exc} "
+                                        f"({free_space_text(self.p('report_path'))})")
+        try:
+            print(REPORT_PREFIX + text, flush=True)
+        except OSError:
+            pass
         time.sleep(0.5)
+
+
+def progress_text(sim_time: float, duration: float, rtf: float) -> str:
+    """'simulated 12.00 / 60.00 s (20 %), real-time factor 0.98' (no total when the run is open-ended)."""
+    total = f" / {duration:.2f} s ({100.0 * sim_time / duration:.0f} %)" if duration > 0 else " s"
+    return f"simulated {sim_time:.2f}{total}, real-time factor {rtf:.2f}"
 
 
 def make_node() -> Node:
