@@ -92,8 +92,10 @@ def print_summary(s: dict, plan) -> None:
     print(f"  regime: {reg['regime']} (period {reg['period']}, {reg['channel']})" if reg else "  regime: (no data)")
     print(f"  rub: {'ALARM' if rub['rub'] else 'no rub'} (score {rub['score']:.2f}"
           f"{', ' + ', '.join(rub['flags']) if rub['flags'] else ''})" if rub else "  rub: (no data)")
+    reason = (s.get("failed_node") or {}).get("reason")
     for err in sim.get("qos_errors", []) + s.get("recorder", {}).get("errors", []):
-        print(f"  WARNING: {err}")
+        if err != reason:
+            print(f"  WARNING: {err}")
     print(f"  recording: {plan.mcap}")
     if plan.rrd is not None:
         print(f"  rerun file: {plan.rrd}\n  view: .venv/bin/rerun {plan.rrd}   (or .venv/bin/rerun {plan.mcap})")

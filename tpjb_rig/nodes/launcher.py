@@ -374,8 +374,8 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
     except KeyboardInterrupt:
         outcome = "interrupted"
     except NodeFailed as exc:
-        outcome, problems, dead = "failed", [str(exc)], exc.node
-        node_died(plan, exc, announce)
+        outcome, dead = "failed", exc.node
+        problems = [node_died(plan, exc, announce)]
     finally:
         signal.signal(signal.SIGTERM, note_signal(plan))   # a second signal must not cut the shutdown short
         signal.signal(signal.SIGINT, note_signal(plan))
@@ -394,13 +394,20 @@ def note_signal(plan: RunPlan):
     return handler
 
 
-def node_died(plan: RunPlan, exc: NodeFailed, announce) -> None:
-    """Say first which node died and how; if it was the recorder, recover its MCAP before stopping the rest."""
+def node_died(plan: RunPlan, exc: NodeFailed, announce) -> str:
+    """Say first which node died, how and why (its own error if it reported one); returns the problem text.
+
+    The run is then stopped (simulator first); a recorder's unfinished MCAP is recovered after that.
+    """
     code = exc.code if exc.code is not None else 1
-    plan.status["failed_node"] = node_exit(exc.node, code)
-    announce(f"error: node '{exc.node}' {exit_text(code)}; stopping the run")
-    if exc.node == "recorder":
-        recover_now(plan, announce)
+    report = node_report(plan, exc.node, {"simulator": SIM_REPORT_PREFIX, "recorder": REC_REPORT_PREFIX}.get(
+        exc.node, "\0"))
+    reason = report.get("storage_error") or report.get("error") or ""
+    plan.status["failed_node"] = dict(node_exit(exc.node, code), reason=reason)
+    announce(f"error: node '{exc.node}' {exit_text(code)}{': ' + reason if reason else ''}; stopping the run")
+    if reason:
+        return f"node '{exc.node}' {exit_text(code)}: {reason} (log: {plan.run_dir / 'logs' / (exc.node + '.log')})"
+    return str(exc)
 
 
 def recover_now(plan: RunPlan, announce) -> None:
@@ -415,8 +422,10 @@ def recover_now(plan: RunPlan, announce) -> None:
 
 
 def ensure_recording_readable(plan: RunPlan, announce) -> None:
-    """After the nodes stopped: an MCAP still without its summary (the recorder failed late) is recovered too."""
+    """After the nodes stopped: an MCAP without its summary (recorder killed, disk full) is recovered in place."""
+    from ..record.atomic import release_reserve
     from ..record.mcap_recover import is_complete
 
     if "recovery" not in plan.status and plan.mcap.is_file() and not is_complete(plan.mcap):
         recover_now(plan, announce)
+    release_reserve(plan.mcap)

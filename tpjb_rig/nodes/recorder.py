@@ -15,7 +15,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from ..record.atomic import free_space_text, write_text_atomic
+from ..record.atomic import free_space_text, make_reserve, release_reserve, write_text_atomic
 from ..record.mcap_writer import Rosbag2McapWriter
 from .common import RECORD_QOS, TOPICS, declare_string, msg_class, qos_yaml_entries, run_node, type_hash_text
 
@@ -34,6 +34,7 @@ class RecorderNode(Node):
         topics = declare_string(self, "topics", ",".join(TOPICS), "comma-separated topics ('' = all rig topics)")
         self.report_path = declare_string(self, "report_path", "", "JSON file for the final counts ('' = stdout)")
         self.writer = Rosbag2McapWriter(self.path)
+        make_reserve(self.writer.path)     # freed on a full disk: room for the summary, the JSON reports, the logs
         self.latency_ns: list[int] = []
         self.errors: list[str] = []
         self.storage_error = ""
@@ -76,13 +77,14 @@ class RecorderNode(Node):
     def storage_failed(self, exc: OSError) -> None:
         """Cut the file back to its last complete chunk (frees the space of the half-written one), say so, stop."""
         free = free_space_text(self.writer.path.parent)
+        release_reserve(self.writer.path)
         try:
             self.writer.abort()
         except OSError:
             pass
         self.storage_error = (f"cannot write {self.path}: {exc.strerror or exc} ({free}); recording stopped at sim "
                               f"time {self.get_clock().now().nanoseconds * 1e-9:.3f} s, the file ends at its last "
-                              f"complete chunk ({self.writer.chunks_written} chunks) and needs `tpjb-rig recover`")
+                              f"complete chunk ({self.writer.chunks_written} chunks), for `tpjb-rig recover`")
         self.errors.append(self.storage_error)
         self.exit_code, self.done = EXIT_STORAGE, True
         try:
@@ -118,6 +120,7 @@ class RecorderNode(Node):
         except OSError as exc:
             if not self.storage_error:
                 self.storage_failed(exc)
+        release_reserve(self.writer.path)
         text = json.dumps(self.report())
         try:
             if self.report_path:

@@ -104,7 +104,7 @@ def status_lines(summary: dict) -> list[str]:
     out = []
     dead = summary.get("failed_node")
     if dead:
-        out.append(f"  FAILED: node '{dead['node']}' {dead['how']}")
+        out.append(f"  FAILED: node '{dead['node']}' {dead['how']}" + (f": {dead['reason']}" if dead.get("reason") else ""))
     if summary.get("stop_signal"):
         out.append(f"  stopped by {summary['stop_signal']}")
     rec = summary.get("recovery")

@@ -46,3 +46,34 @@ def human_bytes(n: float) -> str:
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
         n /= 1024
     return f"{n:.1f} TiB"
+
+
+RESERVE_BYTES = 256 << 10   # kept free next to a recording: room for its summary and the run's JSON on a full disk
+
+
+def reserve_path(path: str | Path) -> Path:
+    """run/rig.mcap -> run/.rig.mcap.reserve"""
+    path = Path(path)
+    return path.with_name(f".{path.name}.reserve")
+
+
+def make_reserve(path: str | Path, size: int = RESERVE_BYTES) -> Path | None:
+    """A file of `size` real (not sparse) bytes to delete when the disk fills up; None if even that does not fit."""
+    reserve = reserve_path(path)
+    try:
+        with open(reserve, "wb") as f:
+            f.write(b"\0" * size)
+            f.flush()
+            os.fsync(f.fileno())
+        return reserve
+    except OSError:
+        reserve.unlink(missing_ok=True)
+        return None
+
+
+def release_reserve(path: str | Path) -> None:
+    """Delete the reserve of a recording (frees its space), if there is one."""
+    try:
+        reserve_path(path).unlink(missing_ok=True)
+    except OSError:
+        pass
