@@ -89,7 +89,7 @@ def losses(summary: dict) -> dict:
     recorded = {t: r.get("count", 0) for t, r in summary.get("topics", {}).items()}
     messages = {t: max(0, int(n) - int(recorded.get(t, 0))) for t, n in published.items()}
     sim_time, last = summary.get("sim_time"), summary.get("recorded_until_s")
-    seconds = max(0.0, float(sim_time) - float(last)) if sim_time is not None and last is not None else None
+    seconds = round(max(0.0, float(sim_time) - float(last)), 6) if sim_time is not None and last is not None else None
     return {"messages": messages, "messages_total": sum(messages.values()), "sim_seconds": seconds}
 
 
