@@ -214,7 +214,7 @@ def test_kill_9_of_the_recorder_mid_run_loses_at_most_one_chunk(tmp_path):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["outcome"] == "failed"
     assert summary["failed_node"]["node"] == "recorder" and summary["failed_node"]["signal"] == "SIGKILL"
-    assert summary["recovery"]["chunks"] >= 8 and "error" not in summary["recovery"]
+    assert summary["recovery"]["chunks"] >= int((t_kill - 0.5) / 0.25) and "error" not in summary["recovery"]
     data = check_readable(run_dir / "rig.mcap")
     stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for _, m in data["/rig/probes"]]
     assert np.diff(stamps) == pytest.approx(0.01, abs=1e-9)                  # no gap: every block up to the end
@@ -302,5 +302,8 @@ def test_full_disk_stops_the_run_with_one_error_and_recovers_the_recording(full_
     data = check_readable(run_dir / "rig.mcap")
     n = len(data["/rig/probes"])
     assert n == summary["recovery"]["messages"]["/rig/probes"] and n >= 500
-    assert rec["counts"]["/rig/probes"] - n <= 26                            # up to the last complete chunk
+    lost = rec["lost_chunk"]                                                 # the chunk the disk had no room for
+    assert sum(rec["counts"].values()) - sum(len(v) for v in data.values()) == lost["messages"] > 0
+    assert lost["last_s"] - lost["first_s"] < CHUNK_SPAN_NS * 1e-9            # at most 0.25 s of sim time
+    assert summary["recorded_until_s"] <= lost["first_s"]                    # kept: everything before it
     assert not [p for p in run_dir.iterdir() if p.name.startswith(".")]     # no temporary or reserve file

@@ -38,6 +38,7 @@ class RecorderNode(Node):
         self.latency_ns: list[int] = []
         self.errors: list[str] = []
         self.storage_error = ""
+        self.lost_chunk: dict | None = None     # the chunk a failed write could not write (messages, log times)
         self.exit_code, self.done = 0, False
         self.subs = []
         for topic in [t.strip() for t in (topics or ",".join(TOPICS)).split(",") if t.strip()]:
@@ -77,6 +78,7 @@ class RecorderNode(Node):
     def storage_failed(self, exc: OSError) -> None:
         """Cut the file back to its last complete chunk (frees the space of the half-written one), say so, stop."""
         free = free_space_text(self.writer.path.parent)
+        self.lost_chunk = self.writer.open_chunk()
         release_reserve(self.writer.path)
         try:
             self.writer.abort()
@@ -111,6 +113,7 @@ class RecorderNode(Node):
         return {"path": str(self.path), "counts": {t: ch["count"] for t, ch in self.writer.channels.items()},
                 "latency": stats, "errors": self.errors, "storage_error": self.storage_error,
                 "finished": not self.storage_error, "chunks": self.writer.chunks_written,
+                "lost_chunk": self.lost_chunk,
                 "exit_code": self.exit_code}
 
     def close(self) -> None:

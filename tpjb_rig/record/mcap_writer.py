@@ -177,6 +177,8 @@ class Rosbag2McapWriter:
         self.chunk_start_ns: int | None = None       # log time of the open chunk's first message
         self.chunk_opened_wall: float | None = None  # monotonic time of the open chunk's first message
         self.chunks_written = 0
+        self.chunk_messages = 0                      # messages in the open chunk
+        self.chunk_end_ns: int | None = None         # newest log time in the open chunk
         self._schemas: dict[str, int] = {}
         self.channels: dict[str, dict] = {}   # topic -> {id, type, qos, hash, count, sequence}
         self.t_min: int | None = None
@@ -204,6 +206,8 @@ class Rosbag2McapWriter:
             self.flush_chunk()
         if self.chunk_start_ns is None:
             self.chunk_start_ns, self.chunk_opened_wall = int(log_time_ns), time.monotonic()
+        self.chunk_messages += 1
+        self.chunk_end_ns = max(int(log_time_ns), self.chunk_end_ns or 0)
         ch["count"] += 1
         before = self._file.offset
         self._writer.add_message(ch["id"], log_time=int(log_time_ns), data=data,
@@ -212,7 +216,8 @@ class Rosbag2McapWriter:
         if self._file.offset != before:     # the byte cap closed the chunk (this message included)
             self._file.mark_good()
             self.chunks_written += 1
-            self.chunk_start_ns = self.chunk_opened_wall = None
+            self.chunk_start_ns = self.chunk_opened_wall = self.chunk_end_ns = None
+            self.chunk_messages = 0
         self.t_min = log_time_ns if self.t_min is None else min(self.t_min, log_time_ns)
         self.t_max = log_time_ns if self.t_max is None else max(self.t_max, log_time_ns)
 
@@ -222,7 +227,14 @@ class Rosbag2McapWriter:
         self._file.mark_good()
         if self.chunk_start_ns is not None:
             self.chunks_written += 1
-        self.chunk_start_ns = self.chunk_opened_wall = None
+        self.chunk_start_ns = self.chunk_opened_wall = self.chunk_end_ns = None
+        self.chunk_messages = 0
+
+    def open_chunk(self) -> dict:
+        """What the open (not yet written) chunk holds: messages and log-time span, s."""
+        return {"messages": self.chunk_messages,
+                "first_s": self.chunk_start_ns * 1e-9 if self.chunk_start_ns is not None else None,
+                "last_s": self.chunk_end_ns * 1e-9 if self.chunk_end_ns is not None else None}
 
     def chunk_age(self) -> float:
         """Wall seconds since the open chunk got its first message (0 when none is open)."""
