@@ -26,6 +26,7 @@ def default_out(path: Path) -> Path:
 def run_recover(args) -> int:
     """Recover, then say what the file holds and how to look at it."""
     from ..errors import TpjbRigError
+    from ..record.atomic import release_reserve
     from ..record.mcap_recover import is_complete, recover
     from .common import emit
 
@@ -36,6 +37,7 @@ def run_recover(args) -> int:
     if args.out is None and is_complete(src):
         out = src                                   # nothing to recover, nothing to copy
     rec = recover(src, out)
+    release_reserve(src)                            # the dead recorder's disk reserve, if it left one
     if rec.already_complete:
         lines = [f"{src}: already complete (has its summary and footer); "
                  + ("nothing to do" if out == src else f"copied to {out}")]
