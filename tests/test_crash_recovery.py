@@ -210,7 +210,7 @@ def test_kill_9_of_the_recorder_mid_run_loses_at_most_one_chunk(tmp_path):
     assert proc.returncode == 1, out + err
     assert "Traceback" not in out + err
     first = first_error_line(out)
-    assert "node 'recorder' killed by SIGKILL" in first, out   # the dead node comes first
+    assert "node 'recorder' exited with code -9 (killed by SIGKILL)" in first, out   # the dead node comes first
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["outcome"] == "failed"
     assert summary["failed_node"]["node"] == "recorder" and summary["failed_node"]["signal"] == "SIGKILL"
@@ -234,7 +234,7 @@ def test_kill_9_of_the_simulator_is_reported_with_sim_time_and_model_from_the_re
     os.kill(node_pid(proc, "simulator"), signal.SIGKILL)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 1, out + err
-    assert "node 'simulator' killed by SIGKILL" in first_error_line(out)
+    assert "node 'simulator' exited with code -9 (killed by SIGKILL)" in first_error_line(out)
     assert not (run_dir / "simulator.json").exists()                         # it never wrote its report...
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["model"] == "linear" and summary["sim_time"] > 1.0         # ...the summary still knows

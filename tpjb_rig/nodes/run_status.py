@@ -26,8 +26,8 @@ def signal_name(signum: int) -> str:
 
 
 def exit_text(code: int) -> str:
-    """'killed by SIGKILL' for a negative Popen return code, else 'exited with code N'."""
-    return f"killed by {signal_name(-code)}" if code < 0 else f"exited with code {code}"
+    """'exited with code -9 (killed by SIGKILL)' for a negative Popen return code, else 'exited with code N'."""
+    return f"exited with code {code} (killed by {signal_name(-code)})" if code < 0 else f"exited with code {code}"
 
 
 def node_exit(name: str, code: int) -> dict:
