@@ -18,12 +18,16 @@ from pathlib import Path
 
 from ..errors import TpjbRigError
 from .env import REPO_ROOT, VIEWER_PREFIX, check_interfaces, default_domain_id, ros_env
+from .run_status import (ProgressRelay, StopSignal, exit_text, losses, node_exit, recorded_span, recover_recording,
+                         report_from_log)
 
 ALL_NODES = ("recorder", "fft_monitor", "poincare_monitor", "rub_detector", "rerun_bridge", "simulator")
 # ROS node names of the probe consumers the simulator waits for before its first block
 PROBE_NODES = {"fft_monitor": "fft_monitor", "poincare_monitor": "poincare_monitor", "rub_detector": "rub_detector",
                "rerun_bridge": "rerun_bridge"}
 SIM_REPORT_PREFIX = "TPJB_SIMULATOR_REPORT "
+REC_REPORT_PREFIX = "TPJB_RECORDER_REPORT "
+PROGRESS_PREFIX = "TPJB_SIMULATOR_PROGRESS "
 GRACE_S = 2.0          # wall time for the last samples to reach the recorder after the simulator stops
 STOP_TIMEOUT_S = 15.0  # per node, SIGINT -> SIGTERM -> SIGKILL
 
@@ -31,14 +35,14 @@ STOP_TIMEOUT_S = 15.0  # per node, SIGINT -> SIGTERM -> SIGKILL
 class NodeFailed(TpjbRigError):
     """A rig node exited with an error (or before the run was over)."""
 
-    def __init__(self, node: str, message: str):
-        self.node = node
+    def __init__(self, node: str, message: str, code: int | None = None):
+        self.node, self.code = node, code
         super().__init__(message)
 
 
 def raise_interrupt(signum, frame) -> None:
-    """SIGTERM handler of the launcher: stop the run like Ctrl-C."""
-    raise KeyboardInterrupt
+    """SIGINT/SIGTERM handler of the launcher: stop the run (exit 128 + signum)."""
+    raise StopSignal(signum)
 
 
 @dataclass
@@ -70,6 +74,7 @@ class RunPlan:
     params: dict[str, dict] = field(default_factory=dict)
     config_path: Path | None = None      # the merged, validated config the nodes read (run_dir/config.yaml)
     config_text: str = ""                # its YAML, written by launch() before any node starts
+    status: dict = field(default_factory=dict)   # filled by launch: failed node, stop signal, recovery
 
 
 def run_stamp() -> str:
@@ -183,19 +188,6 @@ def prepare_run_dir(plan: RunPlan) -> None:
         raise TpjbRigError(f"--record {plan.mcap}: is a directory; give the MCAP file path")
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write a file so that a reader sees the old content or the whole new one, never a part (temp + rename)."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def ros_args(params: dict) -> list[str]:
     """--ros-args -p name:=value ... (strings quoted so YAML keeps them strings)."""
     out = ["--ros-args"]
@@ -261,17 +253,20 @@ def viewer_line(bridge: NodeProcess | None) -> str | None:
 def watch(nodes: dict[str, NodeProcess], announce=print) -> str:
     """Block until the simulator finishes (returns 'finished') or another node dies (raises NodeFailed)."""
     announced = "rerun_bridge" not in nodes
+    progress = ProgressRelay(nodes["simulator"].log_path, PROGRESS_PREFIX) if "simulator" in nodes else None
     while True:
         if not announced and (line := viewer_line(nodes["rerun_bridge"])):
             announce(line)
             announced = True
+        for line in (progress.poll() if progress is not None else []):
+            announce(line)
         for name, node in nodes.items():
             code = node.proc.poll()
             if code is None:
                 continue
             if name == "simulator" and code == 0:
                 return "finished"
-            raise NodeFailed(name, f"node '{name}' exited with code {code}:\n{node.log_tail()}")
+            raise NodeFailed(name, f"node '{name}' {exit_text(code)}:\n{node.log_tail()}", code)
         time.sleep(0.1)
 
 
@@ -310,29 +305,77 @@ def last_message(mcap: Path, topic: str):
 
 
 def summarize(plan: RunPlan, outcome: str) -> dict:
-    """Topics, counts, rates, achieved real-time factor, regime, rub status, how to view."""
-    from ..record.mcap_reader import topic_summary
+    """Topics, counts, rates, achieved real-time factor, regime, rub status, how to view, and the run's status
+    (the node that died, the stop signal, the recording's recovery, what was lost).
 
+    Always writes summary.json (atomically), whatever the MCAP holds; a problem reading it becomes `mcap_error`.
+    """
     summary = {"outcome": outcome, "mcap": str(plan.mcap), "rrd": str(plan.rrd) if plan.rrd else None,
-               "domain_id": plan.domain_id, "simulator": read_json(plan.run_dir / "simulator.json"),
-               "recorder": read_json(plan.run_dir / "recorder.json"), "topics": {}}
+               "domain_id": plan.domain_id, "simulator": node_report(plan, "simulator", SIM_REPORT_PREFIX),
+               "recorder": node_report(plan, "recorder", REC_REPORT_PREFIX), "topics": {}}
+    summary.update(plan.status)
+    sim_time = float(summary["simulator"].get("sim_time") or 0.0)
     if plan.mcap.is_file():
         try:
-            sim_time = float(summary["simulator"].get("sim_time") or 0.0)
-            # messages per simulated second over the whole run (log time = sim time)
-            summary["topics"] = {t: {"type": r["type"], "count": r["count"],
-                                     "rate_hz": r["count"] / sim_time if sim_time > 0 else r["rate_hz"]}
-                                 for t, r in topic_summary(plan.mcap).items()}
-            poincare = last_message(plan.mcap, "/monitor/poincare")
-            rub = last_message(plan.mcap, "/monitor/rub")
-            summary["regime"] = {"channel": poincare.channel, "regime": poincare.regime,
-                                 "period": poincare.period} if poincare is not None else None
-            summary["rub"] = {"rub": bool(rub.rub), "score": float(rub.score),
-                              "flags": list(rub.flags)} if rub is not None else None
-        except ValueError as exc:
-            summary["mcap_error"] = str(exc)
-    (plan.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+            summary.update(recording_summary(plan.mcap, sim_time))
+        except Exception as exc:  # noqa: BLE001 - any reader error (truncated, corrupt): reported, never a traceback
+            summary["mcap_error"] = f"{type(exc).__name__}: {exc}"
+    else:
+        summary["mcap_error"] = f"{plan.mcap}: no recording was written"
+    add_run_facts(summary, plan)
+    write_summary(plan.run_dir / "summary.json", summary)
     return summary
+
+
+def node_report(plan: RunPlan, name: str, prefix: str) -> dict:
+    """A node's JSON report; its log's report line if the file is missing (killed, disk full)."""
+    return read_json(plan.run_dir / f"{name}.json") or report_from_log(plan.run_dir / "logs" / f"{name}.log", prefix)
+
+
+def recording_summary(mcap: Path, sim_time: float) -> dict:
+    """Per-topic counts and rates (per simulated second: log time = sim time), last regime and rub status."""
+    from ..record.mcap_reader import topic_summary
+
+    per_topic = topic_summary(mcap)
+    topics = {t: {"type": r["type"], "count": r["count"],
+                  "rate_hz": r["count"] / sim_time if sim_time > 0 else r["rate_hz"]}
+              for t, r in per_topic.items()}
+    poincare = last_message(mcap, "/monitor/poincare")
+    rub = last_message(mcap, "/monitor/rub")
+    status = last_message(mcap, "/rig/status")
+    return {"topics": topics, "recorded_until_s": recorded_span(per_topic),
+            "last_status": {"sim_time": float(status.sim_time), "real_time_factor": float(status.real_time_factor),
+                            "state": status.state} if status is not None else None,
+            "regime": {"channel": poincare.channel, "regime": poincare.regime,
+                       "period": poincare.period} if poincare is not None else None,
+            "rub": {"rub": bool(rub.rub), "score": float(rub.score),
+                    "flags": list(rub.flags)} if rub is not None else None}
+
+
+def add_run_facts(summary: dict, plan: RunPlan) -> None:
+    """model, sim_time and real_time_factor even without the simulator's report (then from the recording), losses."""
+    sim = summary["simulator"]
+    status = summary.get("last_status") or {}
+    summary["model"] = sim.get("model") or plan.params.get("simulator", {}).get("model")
+    if sim.get("sim_time") is not None:
+        summary["sim_time"], summary["sim_time_source"] = float(sim["sim_time"]), "simulator report"
+    elif summary.get("recorded_until_s") is not None:
+        summary["sim_time"], summary["sim_time_source"] = summary["recorded_until_s"], "recording (no simulator report)"
+    else:
+        summary["sim_time"], summary["sim_time_source"] = None, "unknown (no simulator report, no recording)"
+    summary["real_time_factor"] = sim.get("real_time_factor", status.get("real_time_factor"))
+    summary["lost"] = losses(summary)
+
+
+def write_summary(path: Path, summary: dict) -> None:
+    """summary.json via a temporary file and a rename; a failure (disk full) is recorded in the returned dict."""
+    from ..record.atomic import free_space_text, write_json_atomic
+
+    try:
+        write_json_atomic(path, summary)
+    except OSError as exc:
+        summary.setdefault("errors", []).append(f"cannot write {path}: {exc.strerror or exc} "
+                                                f"({free_space_text(path)})")
 
 
 def check_node_modules(nodes) -> None:
@@ -357,7 +400,8 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
     log_dir = plan.run_dir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
     if plan.config_path is not None:
-        write_atomic(plan.config_path, plan.config_text)
+        from ..record.atomic import write_text_atomic
+        write_text_atomic(plan.config_path, plan.config_text)
     announce(f"{', '.join(plan.nodes)} on ROS domain {plan.domain_id} (loopback), logs in {log_dir}")
     # install both handlers explicitly: a launcher started as a background job of a non-interactive shell
     # inherits SIGINT as "ignored", and Python then never turns Ctrl-C into KeyboardInterrupt
@@ -369,12 +413,64 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
         for name in plan.nodes:
             nodes[name] = start_node(name, plan.params[name], env, log_dir)
         outcome = watch(nodes, announce)
+    except StopSignal as exc:
+        outcome = "interrupted"
+        plan.status.update(stop_signal=str(exc), stop_signum=exc.signum)
     except KeyboardInterrupt:
         outcome = "interrupted"
     except NodeFailed as exc:
-        outcome, problems, dead = "failed", [str(exc)], exc.node
+        outcome, dead = "failed", exc.node
+        problems = [node_died(plan, exc, announce)]
     finally:
+        signal.signal(signal.SIGTERM, note_signal(plan))   # a second signal must not cut the shutdown short
+        signal.signal(signal.SIGINT, note_signal(plan))
         problems += shutdown(nodes, GRACE_S if outcome != "failed" else 0.2, skip=dead)
+        ensure_recording_readable(plan, announce)
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, previous_int)
     return outcome, problems
+
+
+def note_signal(plan: RunPlan):
+    """Signal handler during shutdown: remember the signal, keep stopping the nodes in order."""
+    def handler(signum, frame) -> None:
+        plan.status.setdefault("stop_signal", StopSignal(signum).args[0])
+        plan.status.setdefault("stop_signum", signum)
+    return handler
+
+
+def node_died(plan: RunPlan, exc: NodeFailed, announce) -> str:
+    """Say first which node died, how and why (its own error if it reported one); returns the problem text.
+
+    The run is then stopped (simulator first); a recorder's unfinished MCAP is recovered after that.
+    """
+    code = exc.code if exc.code is not None else 1
+    report = node_report(plan, exc.node, {"simulator": SIM_REPORT_PREFIX, "recorder": REC_REPORT_PREFIX}.get(
+        exc.node, "\0"))
+    reason = report.get("storage_error") or report.get("error") or ""
+    plan.status["failed_node"] = dict(node_exit(exc.node, code), reason=reason)
+    announce(f"error: node '{exc.node}' {exit_text(code)}{': ' + reason if reason else ''}; stopping the run")
+    if reason:
+        return f"node '{exc.node}' {exit_text(code)}: {reason} (log: {plan.run_dir / 'logs' / (exc.node + '.log')})"
+    return str(exc)
+
+
+def recover_now(plan: RunPlan, announce) -> None:
+    """Recover the MCAP in place (a valid indexed file with every complete chunk) and say what it holds."""
+    rec = recover_recording(plan.mcap)
+    plan.status["recovery"] = rec
+    if rec.get("error"):
+        announce(f"error: could not recover {plan.mcap}: {rec['error']}")
+    elif not rec.get("already_complete"):
+        announce(f"recovered {plan.mcap}: {sum(rec['messages'].values())} messages in {rec['chunks']} chunks up to "
+                 f"sim time {rec['end_s'] or 0.0:.3f} s (unfinished tail of {rec['tail_bytes']} bytes cut)")
+
+
+def ensure_recording_readable(plan: RunPlan, announce) -> None:
+    """After the nodes stopped: an MCAP without its summary (recorder killed, disk full) is recovered in place."""
+    from ..record.atomic import release_reserve
+    from ..record.mcap_recover import is_complete
+
+    if "recovery" not in plan.status and plan.mcap.is_file() and not is_complete(plan.mcap):
+        recover_now(plan, announce)
+    release_reserve(plan.mcap)
