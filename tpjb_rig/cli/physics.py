@@ -1,6 +1,7 @@
 """`tpjb-rig modes | bearing | simulate`: the physics core on its own (units converted to um, MPa, degC here)."""
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -40,7 +41,22 @@ def add_parsers(sub) -> None:
                    help="revolutions discarded before the summary (default from config)")
     p.add_argument("--isoviscous", action="store_true")
     p.add_argument("--out", required=True, help="output file (.npz or .h5)")
+    # --scenario FILE.yaml replaces --speed/--unbalance/--revolutions|--duration (docs/INTERFACES.md "Scenarios");
+    # kept out of --help so the recorded help text of simulate stays as it was
+    p.add_argument("--scenario", action=_ScenarioAction, default=None, metavar="FILE.yaml", help=argparse.SUPPRESS)
     p.set_defaults(handler=run_simulate)
+
+
+class _ScenarioAction(argparse.Action):
+    """--scenario: the speed, unbalance and duration come from the scenario, so those options stop being required."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        for a in parser._actions:
+            if a.dest in ("speed", "unbalance"):
+                a.required = False
+        for g in parser._mutually_exclusive_groups:
+            g.required = False
 
 
 def run_modes(args) -> int:
@@ -102,6 +118,8 @@ def run_simulate(args) -> int:
     from ..model.system import RotorBearingSystem
     cfg = load_cfg(args)
     sysm = RotorBearingSystem(cfg)
+    if getattr(args, "scenario", None):
+        return _run_scenario(args, cfg, sysm)
     if not args.speed > 0:
         raise ConfigError("--speed", args.speed, "> 0 rpm")
     if not args.unbalance >= 0:
@@ -132,6 +150,68 @@ def run_simulate(args) -> int:
                      "; ".join(f"({x:.2f}, {y:.2f})" for x, y in pts))
     emit(args, summary, lines)
     return 0
+
+
+def _run_scenario(args, cfg, sysm) -> int:
+    """simulate --scenario: the whole timeline through model.scenario.ScenarioRunner; labels stored alongside."""
+    from ..errors import ConfigError
+    from ..model.scenario import ScenarioRunner, load_scenario
+    for opt in ("speed", "unbalance", "revolutions", "duration", "transient_revolutions"):
+        if getattr(args, opt, None) is not None:
+            raise ConfigError(f"--{opt.replace('_', '-')}", getattr(args, opt),
+                              "not with --scenario (the scenario sets speed, unbalance and duration)")
+    sc = load_scenario(args.scenario)
+    runner = ScenarioRunner(sysm, sc, sample_rate=args.sample_rate)
+    out_blocks = runner.run()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_scenario_result(out_blocks, sc, runner, out, cfg)
+    labels = [lab for _, lab in out_blocks]
+    fault_names = sorted({f["name"] + ":" + f["bearing"] for lab in labels for f in lab.faults})
+    summary = {"scenario": sc.name, "samples": int(sum(len(b) for b, _ in out_blocks)), "blocks": len(labels),
+               "t_end_s": float(labels[-1].t_end) if labels else 0.0,
+               "speed_rpm_final": float(labels[-1].speed_rpm[1]) if labels else None,
+               "events_applied": sum(len(lab.events) for lab in labels), "faults_seen": fault_names,
+               "contact_blocks": {"L": sum(lab.contact[0] for lab in labels),
+                                  "R": sum(lab.contact[1] for lab in labels)},
+               "seal_contact_blocks": sum(lab.seal_contact for lab in labels), "out": str(out)}
+    lines = [f"scenario {sc.name}: {summary['t_end_s']:.4f} s in {len(labels)} blocks -> {out}",
+             f"  events applied: {summary['events_applied']}, faults: {', '.join(fault_names) or 'none'}",
+             f"  blocks with asperity contact: L {summary['contact_blocks']['L']}, R {summary['contact_blocks']['R']}; "
+             f"seal contact: {summary['seal_contact_blocks']}"]
+    emit(args, summary, lines)
+    return 0
+
+
+def save_scenario_result(out_blocks, scenario, runner, path: Path, cfg) -> None:
+    """Time series of a scenario run (SampleBlock fields, kp_* marks) plus the label timeline: per-block arrays
+    label_t_start, label_t_end, label_speed_target_rpm, label_contact (n_blocks, 2), label_seal_contact and the
+    full labels as JSON (meta['labels']); the scenario and config in meta."""
+    from dataclasses import fields
+
+    from ..model.blocks import KeyphasorMarks, SampleBlock
+    blk = SampleBlock.concatenate([b for b, _ in out_blocks])
+    labels = [lab for _, lab in out_blocks]
+    arrays = {f.name: getattr(blk, f.name) for f in fields(SampleBlock) if f.name != "keyphasor"}
+    arrays.update({f"kp_{f.name}": getattr(blk.keyphasor, f.name) for f in fields(KeyphasorMarks)})
+    arrays.update(label_t_start=np.array([lab.t_start for lab in labels]),
+                  label_t_end=np.array([lab.t_end for lab in labels]),
+                  label_speed_target_rpm=np.array([lab.speed_target_rpm for lab in labels]),
+                  label_contact=np.array([lab.contact for lab in labels], dtype=bool).reshape(-1, 2),
+                  label_max_asperity_force=np.array([lab.max_asperity_force for lab in labels]).reshape(-1, 2),
+                  label_seal_contact=np.array([lab.seal_contact for lab in labels], dtype=bool),
+                  label_n_faults=np.array([len(lab.faults) for lab in labels], dtype=np.int64))
+    meta = {"scenario": scenario.source, "scenario_name": scenario.name, "sample_rate": runner.sample_rate,
+            "block_size": runner.block_size, "labels": [lab.to_dict() for lab in labels], "config": cfg.to_dict(),
+            "units": "SI (m, m/s, rad, N, s)"}
+    if path.suffix == ".h5":
+        import h5py
+        with h5py.File(path, "w") as f:
+            for k, v in arrays.items():
+                f.create_dataset(k, data=v, compression="gzip")
+            f.attrs["meta"] = json.dumps(meta)
+    else:
+        np.savez_compressed(path, meta=json.dumps(meta), final_state=runner.stepper.state(), **arrays)
 
 
 def save_result(res, path: Path, cfg) -> None:

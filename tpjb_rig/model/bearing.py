@@ -23,6 +23,9 @@ P_DZ, P_TAPER, P_SHEAR_MOMENT = 33, 34, 35
 N_PARAMS = 36
 # Rows of the per-pad trig table (TPJB.kernel_args.trig): nodes then faces (faces use n_theta-1 columns).
 T_COS, T_SIN, T_COSR, T_SINR, T_FCOS, T_FSIN, T_FCOSR, T_FSINR = 0, 1, 2, 3, 4, 5, 6, 7
+# ... then the pad surface profile (material removed, m, added to the Eq 11 film: pad wear) at nodes and faces
+T_WEAR, T_FWEAR = 8, 9
+N_TRIG = 10
 # Rows of the per-pad node work table (TPJB.kernel_args.wk).
 W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH, W_FLUX, W_PZ, W_DPZ, W_MN = range(13)
 N_WORK = 13   # row W_MN: per-pad moment of the normal stresses only (film + asperity pressure), N m
@@ -54,7 +57,7 @@ class KernelArgs(NamedTuple):
     params: np.ndarray       # (N_PARAMS,) float: geometry and surface constants at the P_* indices
     iparams: np.ndarray      # (3,) int: n_pads, n_theta, n_z
     padp: np.ndarray         # (n_pads, 2): pivot angle, dtheta
-    trig: np.ndarray         # (n_pads, 8, n_theta): cos/sin tables at the T_* rows
+    trig: np.ndarray         # (n_pads, N_TRIG, n_theta): cos/sin tables and the wear profile at the T_* rows
     wz: np.ndarray           # z quadrature weights of the half grid
     cav: np.ndarray          # (n_pads, n_unknowns) int8: warm-started active sets (cavitated nodes)
     ab: np.ndarray           # banded matrix work array of the Reynolds solve
@@ -117,7 +120,7 @@ class TPJB:
     """
 
     def __init__(self, R_j, C_b, preload, L, pivot_angles_deg, arc_deg, pivot_offset, t_p, J_p, surface,
-                 n_theta, n_z, locked=False, shear_moment=True):
+                 n_theta, n_z, locked=False, shear_moment=True, wear=None):
         self.R_j = _positive("bearing.journal radius R_j", R_j)
         self.C_b = _positive("bearing.C_b (assembled clearance)", C_b)
         m = float(preload)
@@ -162,6 +165,7 @@ class TPJB:
         self.z_nodes = np.linspace(-0.5 * self.L, 0.5 * self.L, n_z)
         self.dz = self.L / (n_z - 1)
         self._set_surface(surface)
+        self.wear = None if wear is None else tuple(wear)
         self._pack()
 
     # ------------------------------------------------------------------ construction
@@ -208,6 +212,9 @@ class TPJB:
         ip = np.array([self.n_pads, self.n_theta, self.n_z], dtype=np.int64)
         padp = np.ascontiguousarray(np.stack([self.theta_pivot, self.dtheta], axis=1))
         trig = trig_table(self.theta_nodes, self.theta_pivot)
+        if self.wear is not None:
+            trig[:, T_WEAR] = self.wear_depth(self.theta_nodes)
+            trig[:, T_FWEAR, :-1] = self.wear_depth(self._faces())
         cav1, ab, _ = kernels.twin("reynolds").work_arrays(self.n_theta, self.n_z)
         n_unk = cav1.shape[0]
         cav = np.zeros((self.n_pads, n_unk), dtype=np.int8)
@@ -222,23 +229,53 @@ class TPJB:
         self._Fpad = np.zeros((self.n_pads, 2))
         self._mu = np.zeros((self.n_pads, self.n_theta))
 
+    def _faces(self):
+        return 0.5 * (self.theta_nodes[:, 1:] + self.theta_nodes[:, :-1])
+
+    def wear_depth(self, theta):
+        """Material removed from each pad surface (n_pads, len) at absolute angles theta (n_pads, len): pad wear.
+
+        `wear` = ((pad index, depth m, profile, extent), ...): profile 'uniform' (the whole arc), 'leading' /
+        'trailing' (depth at that edge, falling linearly to 0 at `extent` of the arc). Added to h of Eq 11."""
+        theta = np.asarray(theta, dtype=float)
+        out = np.zeros(theta.shape)
+        for k, depth, profile, extent in (self.wear or ()):
+            s = (theta[k] - self.theta_leading[k]) / self.arc[k]       # 0 leading edge .. 1 trailing edge
+            if profile == "uniform":
+                shape = np.ones_like(s)
+            elif profile == "leading":
+                shape = np.clip(1.0 - s / extent, 0.0, 1.0)
+            elif profile == "trailing":
+                shape = np.clip(1.0 - (1.0 - s) / extent, 0.0, 1.0)
+            else:
+                raise ConfigError("pad_wear.profile", profile, "one of uniform, leading, trailing")
+            out[k] += depth * shape
+        return out
+
     @classmethod
     def from_config(cls, cfg, **overrides):
         """TPJB from a Config (tpjb_rig.model.params.load_config) or a path to a YAML file."""
+        kw = cls.config_kwargs(cfg)
+        kw.update(overrides)
+        return cls(**kw)
+
+    @staticmethod
+    def config_kwargs(cfg, side: str | None = None) -> dict:
+        """Constructor kwargs from a Config: its `bearing` section, or bearing `side`'s (with `bearings.<side>`)."""
         if not hasattr(cfg, "bearing"):
             from tpjb_rig.model.params import load_config
             cfg = load_config(cfg)
         b = cfg.bearing
         if b is None:
             raise ConfigError("bearing", None, "the config has no bearing section")
+        if side is not None:
+            b = cfg.bearing_config(side)
         R_j = 0.5 * cfg.journal_diameter
-        kw = dict(R_j=R_j, C_b=0.5 * b.diameter - R_j, preload=b.preload, L=b.length,
-                  pivot_angles_deg=list(b.pivot_angles_deg), arc_deg=b.pad_arc_deg, pivot_offset=b.pivot_offset,
-                  t_p=b.pad_thickness, J_p=b.pad_inertia, surface=cfg.surface,
-                  n_theta=cfg.numerics.reynolds.n_theta, n_z=cfg.numerics.reynolds.n_z, locked=b.locked_pads,
-                  shear_moment=b.pad_shear_moment)
-        kw.update(overrides)
-        return cls(**kw)
+        return dict(R_j=R_j, C_b=0.5 * b.diameter - R_j, preload=b.preload, L=b.length,
+                    pivot_angles_deg=list(b.pivot_angles_deg), arc_deg=b.pad_arc_deg, pivot_offset=b.pivot_offset,
+                    t_p=b.pad_thickness, J_p=b.pad_inertia, surface=cfg.surface,
+                    n_theta=cfg.numerics.reynolds.n_theta, n_z=cfg.numerics.reynolds.n_z, locked=b.locked_pads,
+                    shear_moment=b.pad_shear_moment)
 
     # ------------------------------------------------------------------ evaluation
     def _mu_array(self, mu, out=None):
@@ -311,6 +348,9 @@ class TPJB:
         h = film.film_thickness(th, X, Y, dl, thp, self.C_p, self.C_b, self.R_p, self.t_p)
         hd = film.film_velocity(th, Xd, Yd, dld, thp, self.R_p, self.t_p)
         hf = film.film_thickness(thf, X, Y, dl, thp, self.C_p, self.C_b, self.R_p, self.t_p)
+        if self.wear is not None:   # the worn pad surface lies further from the journal (Eq 11 + profile)
+            h = h + self.kernel_args.trig[k, T_WEAR]
+            hf = hf + self.kernel_args.trig[k, T_FWEAR, :-1]
         floor = Hfm * sig
         heff, heff_f = np.maximum(h, floor), np.maximum(hf, floor)
         mu_f = 0.5 * (mu_k[1:] + mu_k[:-1])
@@ -665,13 +705,14 @@ class TPJB:
 
 
 def trig_table(theta_nodes, theta_pivot):
-    """(n_pads, 8, n_theta) cos/sin of theta and theta - theta_p at the nodes and faces (kernel_args.trig)."""
+    """(n_pads, N_TRIG, n_theta) cos/sin of theta and theta - theta_p at the nodes and faces (kernel_args.trig); the
+    wear rows T_WEAR, T_FWEAR are zero (unworn pads)."""
     theta_nodes = np.asarray(theta_nodes, dtype=float)
     n_pads, n_theta = theta_nodes.shape
     faces = 0.5 * (theta_nodes[:, 1:] + theta_nodes[:, :-1])
     rel_n = theta_nodes - theta_pivot[:, None]
     rel_f = faces - theta_pivot[:, None]
-    t = np.zeros((n_pads, 8, n_theta))
+    t = np.zeros((n_pads, N_TRIG, n_theta))
     t[:, T_COS], t[:, T_SIN], t[:, T_COSR], t[:, T_SINR] = (np.cos(theta_nodes), np.sin(theta_nodes),
                                                              np.cos(rel_n), np.sin(rel_n))
     t[:, T_FCOS, :-1], t[:, T_FSIN, :-1] = np.cos(faces), np.sin(faces)

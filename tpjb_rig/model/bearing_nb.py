@@ -14,7 +14,7 @@ from tpjb_rig.model.bearing import (P_R_J, P_C_P, P_C_B, P_R_P, P_T_P, P_L, P_SI
                                     P_H_FLOW_MIN, P_E_PRIME, P_HARDNESS, P_EBS, P_SOB, P_FRICTION, P_CX, P_RX, P_GX,
                                     P_CZ, P_RZ, P_GZ, P_A1, P_a1, P_a2, P_a3, P_A2, P_A3, P_a4, P_a5, P_a6, P_D, P_S,
                                     P_DZ, P_TAPER, P_SHEAR_MOMENT, T_COS, T_SIN, T_COSR, T_SINR, T_FCOS, T_FSIN,
-                                    T_FCOSR, T_FSINR, W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH,
+                                    T_FCOSR, T_FSINR, T_WEAR, T_FWEAR, W_H, W_HEFF, W_GZ, W_SRC, W_PA, W_PF, W_PFS, W_PFP, W_GTH,
                                     W_FLUX, W_PZ, W_DPZ, W_MN, D_HYDRO, D_ASPERITY, D_FRICTION, D_HMIN, D_PMAX)
 from tpjb_rig.model.contact_nb import asperity_pressure
 from tpjb_rig.model.film_nb import Phi_fs, Phi_s, h_T, phi_c, phi_f, phi_fp, phi_x
@@ -39,7 +39,7 @@ def _pad_coefficients(k, X, Y, Xd, Yd, dl, dld, V1, mu, params, padp, trig, n_th
     dth = padp[k, 1]
     for i in range(n_theta):
         h = (C_p - X * trig[k, T_COS, i] - Y * trig[k, T_SIN, i] - m_term * trig[k, T_COSR, i]
-             - dl * Rt * trig[k, T_SINR, i])
+             - dl * Rt * trig[k, T_SINR, i]) + trig[k, T_WEAR, i]   # + pad wear profile (0: unworn)
         hd = -Xd * trig[k, T_COS, i] - Yd * trig[k, T_SIN, i] - dld * Rt * trig[k, T_SINR, i]
         heff = h if h > h_floor else h_floor
         wk[W_H, i] = h
@@ -64,7 +64,7 @@ def _pad_coefficients(k, X, Y, Xd, Yd, dl, dld, V1, mu, params, padp, trig, n_th
             wk[W_PFP, i] = 1.0
     for f in range(n_theta - 1):
         h = (C_p - X * trig[k, T_FCOS, f] - Y * trig[k, T_FSIN, f] - m_term * trig[k, T_FCOSR, f]
-             - dl * Rt * trig[k, T_FSINR, f])
+             - dl * Rt * trig[k, T_FSINR, f]) + trig[k, T_FWEAR, f]
         heff = h if h > h_floor else h_floor
         mu_f = 0.5 * (mu[k, f] + mu[k, f + 1])
         V2 = dld * (R_p - Rt * trig[k, T_FCOSR, f])

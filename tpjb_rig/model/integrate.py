@@ -184,7 +184,7 @@ class StepperProtocol(Protocol):
 
     def set_speed(self, rpm: float, ramp_rpm_per_s: float = 0.0) -> None: ...
 
-    def set_unbalance(self, me: float) -> None: ...
+    def set_unbalance(self, me: float, phase: float | None = None) -> None: ...
 
     def state(self) -> np.ndarray: ...
 
@@ -226,12 +226,17 @@ class BlockStepper:
         self._integ.max_step = self.system.max_step(max(rpm, self.speed_rpm))
         self._restart_at(t)
 
-    def set_unbalance(self, me: float) -> None:
-        """Unbalance m_e (kg m) at the disk from the engine's change point."""
+    def set_unbalance(self, me: float, phase: float | None = None) -> None:
+        """Unbalance m_e (kg m) at the disk, at angle `phase` (rad, from the keyphasor mark in the rotation
+        direction; None keeps the current one), from the engine's change point."""
         if not me >= 0.0:
             raise ValueError(f"unbalance must be >= 0 kg m, got {me}")
+        if phase is not None and not math.isfinite(phase):
+            raise ValueError(f"unbalance phase must be finite (rad), got {phase}")
         t = self._change_point()
         self.drive.unbalance = float(me)
+        if phase is not None:
+            self.drive.unbalance_phase = float(phase)
         self._restart_at(t)
 
     # -- state ------------------------------------------------------------------------------------
@@ -247,6 +252,11 @@ class BlockStepper:
     @property
     def unbalance(self) -> float:
         return self.drive.unbalance
+
+    @property
+    def unbalance_phase(self) -> float:
+        """Angle of the unbalance from the keyphasor mark (rad, rotation direction)."""
+        return self.drive.unbalance_phase
 
     @property
     def n_steps(self) -> int:
@@ -369,17 +379,18 @@ class Stepper(BlockStepper):
 
 @dataclass
 class Drive:
-    """What the rotor is driven with: the speed profile and the unbalance m_e."""
+    """What the rotor is driven with: the speed profile and the unbalance m_e at angle unbalance_phase (rad)."""
 
     profile: SpeedProfile
     unbalance: float
+    unbalance_phase: float = 0.0
 
 
 class FastStepper(BlockStepper):
     """Stepper on the numba NDF/BDF integrator (stiff.FastIntegrator): whole blocks per call, no Python per step.
 
     The system must also provide `nb_rhs`, `nb_jac` (or None), `nb_check`, `nb_pack() -> p`,
-    `nb_set_drive(p, segment, m_e)`, `nb_outputs(t, y, drive, p)` and `check_reason(code, t, y)`. Speed and
+    `nb_set_drive(p, segment, m_e, phase)`, `nb_outputs(t, y, drive, p)` and `check_reason(code, t, y)`. Speed and
     unbalance changes act exactly at the next sample time.
     """
 
@@ -389,7 +400,7 @@ class FastStepper(BlockStepper):
         self._setup(system, speed_rpm, unbalance, sample_rate, t0, phi0)
         self._t_last = float(t0)            # marks are handed out for (t_last, last sample]
         self.p = system.nb_pack()
-        system.nb_set_drive(self.p, self.drive.profile.segment(t0), self.drive.unbalance)
+        system.nb_set_drive(self.p, self.drive.profile.segment(t0), self.drive.unbalance, self.drive.unbalance_phase)
         self._integ = FastIntegrator(system.nb_rhs, self.p, t0, y0, system.rtol, system.atol,
                                      max_step=system.max_step(speed_rpm), min_step=system.min_step,
                                      check=system.nb_check, check_reason=system.check_reason,
@@ -397,7 +408,8 @@ class FastStepper(BlockStepper):
                                      t_bound=self.drive.profile.next_breakpoint(t0), jac=system.nb_jac)
 
     def _on_bound(self, t: float) -> float:
-        self.system.nb_set_drive(self.p, self.drive.profile.segment(t), self.drive.unbalance)
+        self.system.nb_set_drive(self.p, self.drive.profile.segment(t), self.drive.unbalance,
+                                 self.drive.unbalance_phase)
         return self.drive.profile.next_breakpoint(t)
 
     def _change_point(self) -> float:
@@ -412,7 +424,8 @@ class FastStepper(BlockStepper):
         return integ.t
 
     def _restart_at(self, t: float) -> None:
-        self.system.nb_set_drive(self.p, self.drive.profile.segment(t), self.drive.unbalance)
+        self.system.nb_set_drive(self.p, self.drive.profile.segment(t), self.drive.unbalance,
+                                 self.drive.unbalance_phase)
         self._integ.restart(self.drive.profile.next_breakpoint(t))
 
     def _outputs(self, ts, ys):

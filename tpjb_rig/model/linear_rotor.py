@@ -124,6 +124,7 @@ class LinearStepper:
         self.speed_setpoint_rpm = float(speed_rpm)
         self.ramp_rpm_per_s = 0.0
         self.unbalance = float(unbalance)
+        self.unbalance_phase = 0.0
         self.x = (system.steady_state(speed_rpm, unbalance, self.phi) if initial_state is None
                   else np.array(initial_state, dtype=float).copy())
         if self.x.shape != (2 * N_DOF,):
@@ -151,11 +152,13 @@ class LinearStepper:
         if ramp_rpm_per_s == 0.0:
             self.speed_rpm = self.speed_setpoint_rpm
 
-    def set_unbalance(self, unbalance: float) -> None:
-        """New unbalance m e (kg m), effective from the next sample."""
+    def set_unbalance(self, unbalance: float, phase: float | None = None) -> None:
+        """New unbalance m e (kg m) at angle `phase` (rad; None keeps the current one), from the next sample."""
         if not unbalance >= 0.0:
             raise ConfigError("unbalance", unbalance, "must be >= 0 kg m")
         self.unbalance = float(unbalance)
+        if phase is not None:
+            self.unbalance_phase = float(phase)
 
     def state(self) -> np.ndarray:
         """Copy of the state [q, q'] at the next sample time `t`."""
@@ -182,7 +185,7 @@ class LinearStepper:
             unit = self._omega_cache[1]
         else:
             unit = self._unbalance_step(omega, tau, phi_mat)
-        forced = unit * np.exp(1j * self.phi)
+        forced = unit * np.exp(1j * (self.phi + self.unbalance_phase))
         return phi_mat @ self.x + grav + forced.real
 
     def _advance_speed(self) -> float:

@@ -167,6 +167,7 @@ class SimulationConfig:
 class Config:
     rotor: RotorConfig | None = _f(None)
     bearing: BearingConfig | None = _f(None)
+    bearings: dict | None = _f(None, doc="per-bearing overrides {L: {...}, R: {...}} of bearing keys")
     surface: SurfaceConfig = _f()
     lubricant: LubricantConfig = _f()
     thd: ThdConfig = _f({})
@@ -184,6 +185,22 @@ class Config:
             return self.rotor.journal.diameter
         raise ConfigError("bearing.journal_diameter", None, "required when the file has no rotor section")
 
+    def bearing_config(self, side: str) -> BearingConfig:
+        """The bearing section of bearing `side` ('L' or 'R'): `bearing` with `bearings.<side>` merged over it."""
+        if side not in BEARING_SIDES:
+            raise ValueError(f"bearing side must be one of {BEARING_SIDES}, got {side!r}")
+        if self.bearing is None:
+            raise ConfigError("bearing", None, "the config has no bearing section")
+        over = (self.bearings or {}).get(side)
+        if not over:
+            return self.bearing
+        return _build(BearingConfig, _deep_merge(_to_dict(self.bearing), over), f"bearings.{side}.")
+
+    @property
+    def bearings_identical(self) -> bool:
+        """True when no per-bearing override changes a key (both bearings are `bearing`)."""
+        return self.bearing_config("L") == self.bearing and self.bearing_config("R") == self.bearing
+
     def to_dict(self) -> dict:
         """Plain nested dict (for provenance in output files)."""
         return _to_dict(self)
@@ -195,6 +212,7 @@ class Config:
 
 
 # ------------------------------------------------------------------------------------- loading
+BEARING_SIDES = ("L", "R")   # blocks.BEARINGS: left (node 0) and right journal bearing
 _SECTIONS_FROM_PAPER = ("surface", "lubricant", "thd", "numerics", "simulation", "gravity")
 
 
@@ -368,26 +386,56 @@ def _check_range(key, value, meta) -> None:
         raise ConfigError(key, value, f"allowed range{_range_text(meta)}" + (f" ({doc})" if doc else ""))
 
 
+def _check_bearing(b: BearingConfig, D_j: float, pre: str) -> None:
+    """Relations between the keys of one bearing section (prefix pre: 'bearing.' or 'bearings.L.')."""
+    if len(b.pivot_angles_deg) != b.n_pads:
+        raise ConfigError(pre + "pivot_angles_deg", list(b.pivot_angles_deg),
+                          f"exactly {pre}n_pads = {b.n_pads} angles")
+    if b.diameter <= D_j:
+        raise ConfigError(pre + "diameter", b.diameter,
+                          f"must exceed the journal diameter {D_j:g} m (assembled clearance C_b > 0)")
+    if b.n_pads * b.pad_arc_deg > 360.0 + 1e-9:
+        raise ConfigError(pre + "pad_arc_deg", b.pad_arc_deg,
+                          f"n_pads * arc <= 360 deg (pads overlap: {b.n_pads} x {b.pad_arc_deg:g})")
+    lead = sorted(((p - b.pivot_offset * b.pad_arc_deg) % 360.0) for p in b.pivot_angles_deg)
+    for i, start in enumerate(lead):
+        nxt = lead[(i + 1) % len(lead)] + (360.0 if i + 1 == len(lead) else 0.0)
+        if len(lead) > 1 and start + b.pad_arc_deg > nxt + 1e-9:
+            raise ConfigError(pre + "pivot_angles_deg", list(b.pivot_angles_deg),
+                              f"pads of {b.pad_arc_deg:g} deg overlap: leading edges {lead}")
+
+
+def _check_overrides(cfg: Config) -> None:
+    """bearings: {L: {...}, R: {...}}: mappings of bearing keys; the two pads counts must agree (one state layout)."""
+    over = cfg.bearings
+    if over is None:
+        return
+    if not isinstance(over, dict):
+        raise ConfigError("bearings", over, "a mapping {L: {bearing keys}, R: {bearing keys}}")
+    if cfg.bearing is None:
+        raise ConfigError("bearings", over, "per-bearing overrides need a bearing section to override")
+    for side, val in over.items():
+        if side not in BEARING_SIDES:
+            raise ConfigError(f"bearings.{side}", val, f"unknown bearing; allowed: {', '.join(BEARING_SIDES)}")
+        if val is not None and not isinstance(val, dict):
+            raise ConfigError(f"bearings.{side}", val, "a mapping of bearing keys (e.g. preload: 0.3)")
+        b = cfg.bearing_config(side)
+        _check_bearing(b, cfg.journal_diameter, f"bearings.{side}.")
+        if b.n_pads != cfg.bearing.n_pads:
+            raise ConfigError(f"bearings.{side}.n_pads", b.n_pads,
+                              f"the same pad count as bearing.n_pads = {cfg.bearing.n_pads} (one state layout)")
+        if b.locked_pads != cfg.bearing.locked_pads:
+            raise ConfigError(f"bearings.{side}.locked_pads", b.locked_pads,
+                              "the same as bearing.locked_pads (one state layout; lock single pads with the "
+                              "locked_pad fault)")
+
+
 def _cross_checks(cfg: Config) -> None:
-    """Relations between keys: clearance, pad count, overlapping pads, mesh parity."""
+    """Relations between keys: clearance, pad count, overlapping pads, mesh parity, per-bearing overrides."""
     b = cfg.bearing
     if b is not None:
-        if len(b.pivot_angles_deg) != b.n_pads:
-            raise ConfigError("bearing.pivot_angles_deg", list(b.pivot_angles_deg),
-                              f"exactly bearing.n_pads = {b.n_pads} angles")
-        D_j = cfg.journal_diameter
-        if b.diameter <= D_j:
-            raise ConfigError("bearing.diameter", b.diameter,
-                              f"must exceed the journal diameter {D_j:g} m (assembled clearance C_b > 0)")
-        if b.n_pads * b.pad_arc_deg > 360.0 + 1e-9:
-            raise ConfigError("bearing.pad_arc_deg", b.pad_arc_deg,
-                              f"n_pads * arc <= 360 deg (pads overlap: {b.n_pads} x {b.pad_arc_deg:g})")
-        lead = sorted(((p - b.pivot_offset * b.pad_arc_deg) % 360.0) for p in b.pivot_angles_deg)
-        for i, start in enumerate(lead):
-            nxt = lead[(i + 1) % len(lead)] + (360.0 if i + 1 == len(lead) else 0.0)
-            if len(lead) > 1 and start + b.pad_arc_deg > nxt + 1e-9:
-                raise ConfigError("bearing.pivot_angles_deg", list(b.pivot_angles_deg),
-                                  f"pads of {b.pad_arc_deg:g} deg overlap: leading edges {lead}")
+        _check_bearing(b, cfg.journal_diameter, "bearing.")
+    _check_overrides(cfg)
     r = cfg.rotor
     if r is not None and r.shaft.n_elements % 2:
         raise ConfigError("rotor.shaft.n_elements", r.shaft.n_elements, "an even number (a node at midspan)")

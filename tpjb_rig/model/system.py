@@ -1,7 +1,8 @@
 """The rotor-bearing system: modal flexible rotor on two TPJBs with rub (Eqs 1-10, 2-3), state layout and rhs.
 
 `RotorBearingSystem` is the API the rig and the sweeps use: from_config, equilibrium, modes,
-stepper, simulate. The modal basis (Eqs 4-10) is built per operating speed from the linearised TPJB
+stepper, simulate. The two bearings may differ (config `bearings: {L: ..., R: ...}` and `faults.FaultSet`):
+one TPJB, THD cache and viscosity per bearing; identical bearings share one object (the paper's case). The modal basis (Eqs 4-10) is built per operating speed from the linearised TPJB
 stiffness at static equilibrium; states handed out and taken in are physical (basis-independent).
 """
 from __future__ import annotations
@@ -17,7 +18,7 @@ from .bearing import D_ASPERITY, D_FRICTION, D_HMIN, D_HYDRO, N_DIAG
 from .blocks import SampleBlock
 from .integrate import RPM, BlockStepper, FastStepper, Stepper
 from .layout import StateLayout
-from .params import Config, load_config
+from .params import BEARING_SIDES, Config, load_config
 
 
 @dataclass
@@ -29,13 +30,17 @@ class SystemEquilibrium:
     disk: np.ndarray             # (2,) m
     delta: np.ndarray            # (2, n_pads) rad
     U: np.ndarray                # (n_dof,) static deflection; the modal expansion is about it (U = U_eq + Phi q)
-    K_bearing: np.ndarray        # (2, 2) N/m, Lund-reduced at the bearing's own equilibrium
-    C_bearing: np.ndarray        # (2, 2) N s/m
+    K_bearing: np.ndarray        # (2, 2) N/m, Lund-reduced at the bearing's own equilibrium (bearing L)
+    C_bearing: np.ndarray        # (2, 2) N s/m (bearing L)
     bearing_force: np.ndarray    # (2, 2) N, on each journal
     load_per_bearing: float      # N, static load used for the bearing/THD solution
-    mu: np.ndarray | float       # viscosity field used (n_pads, n_theta) or scalar
-    thd: object = None           # ThdResult or None (isoviscous)
+    mu: np.ndarray | float       # viscosity field used (n_pads, n_theta) or scalar (bearing L)
+    thd: object = None           # ThdResult or None (isoviscous) (bearing L)
     residual: float = 0.0
+    K_bearings: np.ndarray | None = None   # (2, 2, 2) N/m per bearing L, R
+    C_bearings: np.ndarray | None = None   # (2, 2, 2) N s/m
+    mus: list | None = None                # per bearing
+    thds: list | None = None               # per bearing ThdResult or None
 
 
 @dataclass
@@ -65,48 +70,93 @@ class Result:
 
 
 class RotorBearingSystem:
-    """Flexible rotor (FE, modal) on two identical 5-pad TPJBs with mixed lubrication and rub (paper Sec 2)."""
+    """Flexible rotor (FE, modal) on two 5-pad TPJBs with mixed lubrication and rub (paper Sec 2), optionally
+    with faults (faults.FaultSet: clearance loss, pad wear, locked pad, side load, oil supply, disk-seal rub)."""
 
-    def __init__(self, cfg: Config):
+    def __init__(self, cfg: Config, faults=None, _pool: dict | None = None):
         from .bearing import TPJB
+        from .faults import FaultSet
         from .rotor import Rotor
         if cfg.rotor is None:
             raise ConfigError("rotor", None, "the system needs a rotor section (this file is bearing-only)")
         if cfg.bearing is None:
             raise ConfigError("bearing", None, "the system needs a bearing section (this file is rotor-only)")
         self.cfg = cfg
+        self.faults = FaultSet() if faults is None else faults
         self.rotor = Rotor.from_config(cfg)
-        self.bearing = TPJB.from_config(cfg)
+        # bearings and THD caches shared between systems of one run (ScenarioRunner rebuilds on each fault change)
+        self._pool = {} if _pool is None else _pool
+        kws = [self.faults.bearing_kwargs(side, TPJB.config_kwargs(cfg, side)) for side in BEARING_SIDES]
+        self._bearing_keys = [repr(sorted(kw.items())) for kw in kws]
+        self.bearings = [self._pooled(("tpjb", k), lambda kw=kw: TPJB(**kw)) for k, kw in zip(self._bearing_keys, kws)]
+        self.bearing = self.bearings[0]
         self.n_pads = self.bearing.n_pads
+        self.faults.check_pads(self.n_pads)
         self.locked = bool(cfg.bearing.locked_pads)
         self.g = cfg.gravity
         self.F_gravity = self.rotor.gravity_force(self.g)      # (n_dof,) N
         # symmetric rotor, disk at midspan: each bearing carries half the weight (checked in tests)
         self.load_per_bearing = -0.5 * float(np.sum(self.F_gravity[self._dofs_Y()]))
-        self._thd = None
+        # a side load on a journal is carried by that journal's bearing alone (statically determinate supports)
+        self.side_force = self.faults.side_forces()
+        self.loads = [(float(self.side_force[b, 0]), float(self.side_force[b, 1]) - self.load_per_bearing)
+                      for b in range(2)]
+        self._thd_cfgs = [self.faults.thd_settings(side, _thd_dict(cfg)) for side in BEARING_SIDES]
         self._eq_cache: dict[float, SystemEquilibrium] = {}
         self._basis_cache: dict[float, object] = {}
 
+    def _pooled(self, key, make):
+        if key not in self._pool:
+            self._pool[key] = make()
+        return self._pool[key]
+
     @classmethod
-    def from_config(cls, path=None, overrides=None) -> "RotorBearingSystem":
+    def from_config(cls, path=None, overrides=None, faults=None) -> "RotorBearingSystem":
         """Build from a YAML config path (default config/paper.yaml) and dotted overrides."""
         cfg = path if isinstance(path, Config) else load_config(path, overrides)
-        return cls(cfg)
+        return cls(cfg, faults=faults)
+
+    def with_faults(self, faults) -> "RotorBearingSystem":
+        """The same machine with another FaultSet (bearings and THD solutions of unchanged bearings reused)."""
+        return RotorBearingSystem(self.cfg, faults=faults, _pool=self._pool)
 
     # -------------------------------------------------------------------------- viscosity (THD)
+    def thd_of(self, b: int):
+        """ThdCache of bearing b (0 = L, 1 = R), or None when thd.enabled is false."""
+        if not self.cfg.thd.enabled:
+            return None
+        from .thd import ThdCache
+        key = ("thd", self._bearing_keys[b], repr(sorted(self._thd_cfgs[b].items())), self.loads[b])
+        return self._pooled(key, lambda: ThdCache(self.bearings[b], self.loads[b], self._thd_cfgs[b],
+                                                  self.cfg.lubricant, speed_step_rpm=self.cfg.thd.speed_step_rpm))
+
     @property
     def thd(self):
-        if self._thd is None and self.cfg.thd.enabled:
-            from .thd import ThdCache
-            self._thd = ThdCache(self.bearing, (0.0, -self.load_per_bearing), self.cfg.thd, self.cfg.lubricant,
-                                 speed_step_rpm=self.cfg.thd.speed_step_rpm)
-        return self._thd
+        return self.thd_of(0)
 
-    def viscosity(self, speed_rpm: float):
-        """Per-pad circumferential viscosity field at this speed (THD) or mu_ref (isoviscous)."""
+    def viscosity(self, speed_rpm: float, b: int = 0):
+        """Per-pad circumferential viscosity field of bearing b at this speed (THD) or the isoviscous mu."""
         if not self.cfg.thd.enabled:
-            return self.cfg.lubricant.mu_ref
-        return self.thd.mu(speed_rpm)
+            lub, T_s = self.cfg.lubricant, self._thd_cfgs[b]["T_supply_C"]
+            if T_s == self.cfg.thd.T_supply_C:
+                return lub.mu_ref
+            # isoviscous with a supply-temperature fault: mu at the raised supply temperature
+            return float(lub.mu_ref * math.exp(-lub.beta_visc * (T_s - self.cfg.thd.T_supply_C)))
+        return self.thd_of(b).mu(speed_rpm)
+
+    def viscosities(self, speed_rpm: float) -> list:
+        """[mu_L, mu_R] (the same object when both bearings share one THD solution)."""
+        mu0 = self.viscosity(speed_rpm, 0)
+        return [mu0, mu0 if self._same_thermal() else self.viscosity(speed_rpm, 1)]
+
+    def _same_thermal(self) -> bool:
+        return (self.bearings[0] is self.bearings[1] and self._thd_cfgs[0] == self._thd_cfgs[1]
+                and self.loads[0] == self.loads[1])
+
+    @property
+    def bearings_identical(self) -> bool:
+        """Both journals see the same bearing function (same TPJB, viscosity and load): the paper's case."""
+        return self._same_thermal()
 
     # -------------------------------------------------------------------------- statics, modes
     def equilibrium(self, speed_rpm: float) -> SystemEquilibrium:
@@ -117,34 +167,45 @@ class RotorBearingSystem:
         if not speed_rpm > 0:
             raise ValueError(f"speed_rpm must be > 0, got {speed_rpm}")
         omega = speed_rpm * RPM
-        mu = self.viscosity(speed_rpm)
-        W = (0.0, -self.load_per_bearing)
-        beq = self.bearing.static_equilibrium(W, omega, mu)
-        K, C = self.bearing.reduced_coefficients(beq, omega, mu)
-        self.basis(speed_rpm, K)          # the modal basis of this speed, cached for its stepper
-        U_eq = self._static_deflection(beq.X, beq.Y)
-        d = np.tile(np.asarray(beq.delta, float), (2, 1))
+        mus = self.viscosities(speed_rpm)
+        mu = mus[0]
+        beqs, Ks, Cs = [], [], []
+        for b in range(2):
+            if b == 1 and self.bearings_identical:
+                beqs.append(beqs[0]), Ks.append(Ks[0]), Cs.append(Cs[0])
+                continue
+            beq = self.bearings[b].static_equilibrium(self.loads[b], omega, mus[b])
+            K, C = self.bearings[b].reduced_coefficients(beq, omega, mus[b])
+            beqs.append(beq), Ks.append(K), Cs.append(C)
+        self.basis(speed_rpm, Ks)          # the modal basis of this speed, cached for its stepper
+        U_eq = self._static_deflection([beqs[0].X, beqs[1].X], [beqs[0].Y, beqs[1].Y])
+        d = np.array([np.asarray(beqs[b].delta, float) for b in range(2)])
+        for i, tilt in self.faults.locked_tilts(self.n_pads):   # a seized pad sits at its locked tilt
+            d.flat[i] = tilt
         journal = np.array([[U_eq[self.rotor.dof(n, "X")], U_eq[self.rotor.dof(n, "Y")]]
                             for n in self.rotor.journal_nodes])
-        forces = np.array([self.bearing.evaluate(journal[b, 0], journal[b, 1], 0.0, 0.0, d[b],
-                                                 np.zeros(self.n_pads), omega, mu)[:2] for b in range(2)])
-        # full-model residual F_g - K U_eq + F_bearings (zero at every DOF if the statics are right)
-        r = self.F_gravity - self.rotor.K() @ U_eq
+        forces = np.array([self.bearings[b].evaluate(journal[b, 0], journal[b, 1], 0.0, 0.0, d[b],
+                                                     np.zeros(self.n_pads), omega, mus[b])[:2] for b in range(2)])
+        # full-model residual F_g + F_side - K U_eq + F_bearings (zero at every DOF if the statics are right; a
+        # locked pad away from its balance tilt leaves a residual: skip the check then)
+        r = self.F_gravity + self.side_load_vector() - self.rotor.K() @ U_eq
         for b, n in enumerate(self.rotor.journal_nodes):
             r[self.rotor.dof(n, "X")] += forces[b, 0]
             r[self.rotor.dof(n, "Y")] += forces[b, 1]
         res = float(np.max(np.abs(r)) / self.load_per_bearing)
-        if res > 1e-6:
+        if res > 1e-6 and not self.faults.locked_tilts(self.n_pads):
             raise SolverError(f"system static equilibrium residual {res:.3g} (of the bearing load) at {speed_rpm} rpm")
-        thd_res = None
+        thds = [None, None]
         if self.cfg.thd.enabled:   # the cached solution at the nearest grid speed (no extra THD solve)
             step = self.cfg.thd.speed_step_rpm
-            thd_res = self.thd.result(max(step, round(speed_rpm / step) * step))
+            thds = [self.thd_of(b).result(max(step, round(speed_rpm / step) * step)) for b in range(2)]
+        thd_res = thds[0]
         dn = self.rotor.disk_node
         disk = np.array([U_eq[self.rotor.dof(dn, "X")], U_eq[self.rotor.dof(dn, "Y")]])
         eq = SystemEquilibrium(speed_rpm=float(speed_rpm), journal=journal, disk=disk, delta=d, U=U_eq,
-                               K_bearing=np.asarray(K), C_bearing=np.asarray(C), bearing_force=forces,
-                               load_per_bearing=self.load_per_bearing, mu=mu, thd=thd_res, residual=res)
+                               K_bearing=np.asarray(Ks[0]), C_bearing=np.asarray(Cs[0]), bearing_force=forces,
+                               load_per_bearing=self.load_per_bearing, mu=mu, thd=thd_res, residual=res,
+                               K_bearings=np.array(Ks), C_bearings=np.array(Cs), mus=mus, thds=thds)
         self._eq_cache[key] = eq
         return eq
 
@@ -154,9 +215,11 @@ class RotorBearingSystem:
         key = round(float(speed_rpm), 6)
         if key not in self._basis_cache:
             if K_bearing is None:
-                K_bearing = self.equilibrium(speed_rpm).K_bearing
+                K_bearing = self.equilibrium(speed_rpm).K_bearings
+            K_bearing = np.asarray(K_bearing, float)
+            K_L, K_R = (K_bearing, K_bearing) if K_bearing.ndim == 2 else (K_bearing[0], K_bearing[1])
             m = self.cfg.rotor.modes
-            self._basis_cache[key] = modal_basis(self.rotor, K_bearing, K_bearing, selection=m.selection,
+            self._basis_cache[key] = modal_basis(self.rotor, K_L, K_R, selection=m.selection,
                                                  n_per_plane=m.n_per_plane)
         return self._basis_cache[key]
 
@@ -180,16 +243,28 @@ class RotorBearingSystem:
     def _dofs_Y(self):
         return self.rotor.dofs("Y")
 
-    def _static_deflection(self, X_j: float, Y_j: float) -> np.ndarray:
-        """Full-model static deflection under gravity with both journals held at (X_j, Y_j).
+    def side_load_vector(self) -> np.ndarray:
+        """(n_dof,) static side loads of the faults at the journal DOFs (zero without a side_load fault)."""
+        F = np.zeros(self.rotor.n_dof)
+        for b, n in enumerate(self.rotor.journal_nodes):
+            F[self.rotor.dof(n, "X")] += self.side_force[b, 0]
+            F[self.rotor.dof(n, "Y")] += self.side_force[b, 1]
+        return F
 
-        The rotor is symmetric about midspan (disk at the middle node, equal journals), so each bearing
-        carries exactly half the weight and the journals sit at the single-bearing equilibrium."""
+    def _static_deflection(self, X_j, Y_j) -> np.ndarray:
+        """Full-model static deflection under gravity with the journals held at (X_j, Y_j) (each a scalar for
+        both journals or a pair [L, R]).
+
+        The rotor is symmetric about midspan (disk at the middle node, equal journals), so each bearing carries
+        exactly half the weight whatever the journal positions (two supports: statically determinate; a side
+        load applied at a journal goes straight into its bearing)."""
         rot = self.rotor
         fixed = [rot.dof(n, c) for n in rot.journal_nodes for c in ("X", "Y")]
         free = np.setdiff1d(np.arange(rot.n_dof), fixed)
         U = np.zeros(rot.n_dof)
-        U[fixed] = [X_j, Y_j, X_j, Y_j]
+        XL, XR = np.broadcast_to(np.asarray(X_j, float), (2,))
+        YL, YR = np.broadcast_to(np.asarray(Y_j, float), (2,))
+        U[fixed] = [XL, YL, XR, YR]
         K = np.asarray(rot.K())
         U[free] = np.linalg.solve(K[np.ix_(free, free)], self.F_gravity[free] - K[np.ix_(free, fixed)] @ U[fixed])
         return U
@@ -204,7 +279,7 @@ class RotorBearingSystem:
         if not unbalance >= 0:
             raise ValueError(f"unbalance must be >= 0 kg m, got {unbalance}")
         eq = self.equilibrium(speed_rpm)
-        dyn = _Dynamics(self, self.basis(speed_rpm), self.viscosity(speed_rpm), eq)
+        dyn = _Dynamics(self, self.basis(speed_rpm), eq.mus, eq)
         y0 = dyn.initial_state(eq) if initial_state is None else dyn.from_physical(np.asarray(initial_state, float))
         method = self.cfg.numerics.integrator.method
         if method in ("auto", "fast"):
@@ -243,6 +318,11 @@ class RotorBearingSystem:
                       equilibrium=self.equilibrium(speed_rpm), info={"n_steps": st.n_steps})
 
 
+def _thd_dict(cfg: Config) -> dict:
+    from dataclasses import asdict
+    return asdict(cfg.thd)
+
+
 def _select(blk: SampleBlock, mask: np.ndarray) -> SampleBlock:
     """Samples of a block where mask holds (marks kept inside the same time span)."""
     from dataclasses import fields as dc_fields
@@ -257,9 +337,21 @@ def _select(blk: SampleBlock, mask: np.ndarray) -> SampleBlock:
 class _Dynamics:
     """rhs and outputs of Eqs 5-7 in one modal basis (the object the Stepper integrates)."""
 
-    def __init__(self, system: RotorBearingSystem, basis, mu, eq: SystemEquilibrium):
-        self.s, self.basis, self.mu, self.eq = system, basis, mu, eq
+    def __init__(self, system: RotorBearingSystem, basis, mus, eq: SystemEquilibrium):
+        from .faults import seal_vector
+        from .rotor import DiskElement
+        self.s, self.basis, self.eq = system, basis, eq
+        self.mus = list(mus)
+        self.mu = self.mus[0]
+        self.bearings = system.bearings
         self.bearing = system.bearing
+        self.bearings_identical = system.bearings_identical
+        n_pads = system.n_pads
+        self.free = system.faults.free_mask(n_pads)             # (2 n_pads,) 1 free, 0 locked pad
+        self.locked_tilts = system.faults.locked_tilts(n_pads)
+        d = system.cfg.rotor.disk
+        R_disk = 0.5 * DiskElement.outer_diameter(d.mass, d.thickness, system.cfg.rotor.shaft.diameter, d.density)
+        self.seal = seal_vector(system.faults.seal(), eq.disk, R_disk)
         self.lay = system.layout(basis)
         self.phys = system.physical_layout
         self.np = system.n_pads
@@ -271,7 +363,8 @@ class _Dynamics:
         self.Kst = np.asarray(basis.Kst_star, float)
         # expansion about the static equilibrium: U = U_eq + Phi q (gravity and the static film forces balance)
         self.U_eq = eq.U
-        self.Qg = basis.Phi.T @ (system.F_gravity - system.rotor.K() @ eq.U)
+        F_static = system.F_gravity + system.side_load_vector() if np.any(system.side_force) else system.F_gravity
+        self.Qg = basis.Phi.T @ (F_static - system.rotor.K() @ eq.U)
         self.Qst = basis.Phi.T @ (system.rotor.Kst() @ eq.U)
         self.J0 = eq.journal.copy()                              # (2, 2) journal static positions
         self.D0 = eq.disk.copy()
@@ -313,8 +406,8 @@ class _Dynamics:
         return kernels.twin("system").pack(self)
 
     @staticmethod
-    def nb_set_drive(p, seg, unbalance) -> None:
-        kernels.twin("system").set_drive(p, seg, unbalance)
+    def nb_set_drive(p, seg, unbalance, phase=0.0) -> None:
+        kernels.twin("system").set_drive(p, seg, unbalance, phase)
 
     def check_reason(self, code: int, t: float, y: np.ndarray) -> str:
         return self.check(y) or f"divergence check code {code}"
@@ -324,6 +417,14 @@ class _Dynamics:
         y = np.zeros(self.lay.size)
         if self.lay.n_pads:
             y[self.lay.delta] = eq.delta.ravel()
+        return self._lock(y)
+
+    def _lock(self, y: np.ndarray) -> np.ndarray:
+        """Locked pads at their locked tilt, at rest."""
+        if self.lay.n_pads:
+            for i, tilt in self.locked_tilts:
+                y[self.lay.delta.start + i] = tilt
+                y[self.lay.delta_dot.start + i] = 0.0
         return y
 
     def to_physical(self, y: np.ndarray) -> np.ndarray:
@@ -351,7 +452,7 @@ class _Dynamics:
         if lay.n_pads:
             y[lay.delta] = x[phys.delta]
             y[lay.delta_dot] = x[phys.delta_dot]
-        return y
+        return self._lock(y)
 
     # -- equations of motion (Eqs 5-7) ---------------------------------------------------------
     def rhs(self, t, y, drive):
@@ -366,8 +467,11 @@ class _Dynamics:
         dd = y[lay.delta_dot].reshape(2, npd) if lay.n_pads else np.zeros((2, npd))
         Q = self.Qg - self.K @ q - wd * (self.Kst @ q + self.Qst) - w * (self.G @ qd)
         me = drive.unbalance
-        c, s = math.cos(phi), math.sin(phi)
+        c, s = math.cos(phi + drive.unbalance_phase), math.sin(phi + drive.unbalance_phase)
         F_unb = me * np.array([w * w * c + wd * s, w * w * s - wd * c])
+        if self.seal[0] > 0.5:
+            from .faults import seal_force
+            F_unb = F_unb + seal_force(self.D0 + self.Dr @ q, self.Dr @ qd, w, self.seal)
         Q += self.Dr.T @ F_unb
         out = np.empty(lay.size)
         if lay.n_pads:
@@ -375,15 +479,15 @@ class _Dynamics:
         for b in range(2):
             X, Y = self.J0[b] + self.Jr[b] @ q
             Xd, Yd = self.Jr[b] @ qd
-            F_X, F_Y, M, _ = self.bearing.evaluate(X, Y, Xd, Yd, d[b], dd[b], w, self.mu)
+            F_X, F_Y, M, _ = self.bearings[b].evaluate(X, Y, Xd, Yd, d[b], dd[b], w, self.mus[b])
             Q += self.Jr[b].T @ np.array([F_X, F_Y])
             if lay.n_pads:
                 Mp[b] = M
         out[lay.q] = qd
         out[lay.qd] = self.Minv @ Q
         if lay.n_pads:
-            out[lay.delta] = dd.ravel()
-            out[lay.delta_dot] = Mp.ravel() / self.J_pad
+            out[lay.delta] = dd.ravel() * self.free
+            out[lay.delta_dot] = Mp.ravel() / self.J_pad * self.free
         return out
 
     def check(self, y):
@@ -413,8 +517,8 @@ class _Dynamics:
         for i in range(n):
             w = drive.profile.omega(t[i])
             for b in range(2):
-                F_X, F_Y, _, dg = self.bearing.evaluate(journal[i, b, 0], journal[i, b, 1], journal_vel[i, b, 0],
-                                                        journal_vel[i, b, 1], d[i, b], dd[i, b], w, self.mu)
+                F_X, F_Y, _, dg = self.bearings[b].evaluate(journal[i, b, 0], journal[i, b, 1], journal_vel[i, b, 0],
+                                                            journal_vel[i, b, 1], d[i, b], dd[i, b], w, self.mus[b])
                 F[i, b] = (F_X, F_Y)
                 diag[i, b] = dg
         return _sample_outputs(journal, journal_vel, disk, disk_vel, d, diag, F)

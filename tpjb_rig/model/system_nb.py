@@ -1,9 +1,11 @@
 """numba right-hand side of Eqs 5-7 (modal rotor + pad tilts + both TPJBs) packed into one float64 vector.
 
 Plain-numpy reference: `system._Dynamics.rhs` (tests/test_system_nb.py checks they agree to 1e-10 relative).
-`pack(dyn)` lays every matrix, the bearing geometry and each bearing's own warm-start work arrays into p;
-`rhs(t, y, p, out)` unpacks views (no copies) and calls the bearing kernel twice. The speed-profile segment
-and the unbalance sit at fixed indices of p so the stepper changes them between blocks in place.
+`pack(dyn)` lays every matrix, each bearing's geometry (the two may differ: per-bearing overrides and faults) and
+its own warm-start work arrays into p; `rhs(t, y, p, out)` unpacks views (no copies) and calls the bearing kernel
+twice. The speed-profile segment and the unbalance (magnitude, phase) sit at fixed indices of p so the stepper
+changes them between blocks in place. Faults enter through p: per-pad free/locked tilt mask, the wear rows of
+the pad tables, static side loads (in Qg) and the disk-seal rub ring (`seal`, Jeffcott rub force at the disk).
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from . import bearing_nb
-from .bearing import N_DIAG, P_C_P, P_R_P, P_T_P
+from .bearing import N_DIAG, N_TRIG, P_C_P, P_R_P, P_T_P
 
 # fixed header of p
 H_NQ, H_NPD, H_NPADS, H_NTH, H_NZ = 0, 1, 2, 3, 4        # n_q, tilt DOFs per bearing, pads, grid
@@ -21,10 +23,14 @@ H_W0, H_ALPHA, H_T0, H_PHI0, H_ME = 5, 6, 7, 8, 9          # omega0, alpha, t0, 
 H_JPAD, H_LIMIT = 10, 11                                   # pad inertia J; journal radius limit (check)
 H_NUNK = 12
 H_DELTA, H_DELTA_DOT = 13, 14                              # first index of delta, delta' in y (StateLayout)
-H_OFF = 15                                                 # first offset slot
+H_SAME, H_UPH = 15, 16                                     # 1: both bearings identical (memo allowed); unbalance phase
+H_OFF = 17                                                 # first offset slot
 # names of the arrays, in order; their offsets and sizes follow the header
 ARRAYS = ("Minv", "G", "K", "Kst", "Qg", "Qst", "Jr", "Dr", "J0", "D0", "mu", "params", "padp", "trig", "wz",
-          "cav0", "cav1", "ab", "ph0", "ph1", "wk", "F", "M", "diag", "Fpad", "dl", "dld", "Q", "memo")
+          "cav0", "cav1", "ab", "ph0", "ph1", "wk", "F", "M", "diag", "Fpad", "dl", "dld", "Q", "memo", "free", "seal")
+# seal ring at the disk (faults.SealRub): [active, centre X, centre Y, radial clearance, stiffness, friction, R_disk]
+S_ON, S_CX, S_CY, S_CLEAR, S_K, S_MU, S_R = range(7)
+N_SEAL = 7
 N_HEAD = H_OFF + 2 * len(ARRAYS)
 IDX = {name: H_OFF + 2 * i for i, name in enumerate(ARRAYS)}
 # slot of each array (offset, size), as plain ints for numba
@@ -57,29 +63,36 @@ I_DL = IDX['dl']
 I_DLD = IDX['dld']
 I_Q = IDX['Q']
 I_MEMO = IDX['memo']
+I_FREE = IDX['free']
+I_SEAL = IDX['seal']
 
 
 def pack(dyn) -> np.ndarray:
     """Float64 parameter vector of a system._Dynamics (basis, statics, bearing geometry, work arrays)."""
-    b = dyn.bearing
+    bl = dyn.bearings
+    b = bl[0]
     ka = b.kernel_args
     n_pads = b.n_pads
-    mu = b._mu_array(dyn.mu, out=np.zeros((n_pads, b.n_theta)))
+    mu = np.stack([bl[i]._mu_array(dyn.mus[i], out=np.zeros((n_pads, b.n_theta))) for i in range(2)])
+    per = [bl[i].kernel_args for i in range(2)]
     arrays = {
         "Minv": dyn.Minv, "G": dyn.G, "K": dyn.K, "Kst": dyn.Kst, "Qg": dyn.Qg, "Qst": dyn.Qst, "Jr": dyn.Jr,
-        "Dr": dyn.Dr, "J0": dyn.J0, "D0": dyn.D0, "mu": mu, "params": ka.params, "padp": ka.padp, "trig": ka.trig,
+        "Dr": dyn.Dr, "J0": dyn.J0, "D0": dyn.D0, "mu": mu, "params": np.stack([a.params for a in per]),
+        "padp": np.stack([a.padp for a in per]), "trig": np.stack([a.trig for a in per]),
         "wz": ka.wz, "cav0": np.zeros(ka.cav.shape), "cav1": np.zeros(ka.cav.shape), "ab": np.zeros(ka.ab.shape),
         "ph0": np.zeros(ka.ph.shape), "ph1": np.zeros(ka.ph.shape), "wk": np.zeros(ka.wk.shape), "F": np.zeros(2),
         "M": np.zeros(n_pads), "diag": np.zeros((n_pads, N_DIAG)), "Fpad": np.zeros((n_pads, 2)),
         "dl": np.zeros(n_pads), "dld": np.zeros(n_pads), "Q": np.zeros(dyn.lay.n_q),
         # last bearing call: [valid, X, Y, X', Y', omega, delta (n), delta' (n) | F (2), M (n), Fpad (2n), diag (5n)]
         "memo": np.zeros(6 + 2 * n_pads + 2 + n_pads + 2 * n_pads + N_DIAG * n_pads),
+        "free": dyn.free, "seal": dyn.seal,
     }
     head = np.zeros(N_HEAD)
     head[H_NQ], head[H_NPD], head[H_NPADS] = dyn.lay.n_q, dyn.lay.n_pads, n_pads
     head[H_NTH], head[H_NZ], head[H_NUNK] = ka.iparams[1], ka.iparams[2], ka.cav.shape[1]
     head[H_JPAD], head[H_LIMIT] = dyn.J_pad, dyn.limit
     head[H_DELTA], head[H_DELTA_DOT] = dyn.lay.delta.start, dyn.lay.delta_dot.start
+    head[H_SAME] = 1.0 if dyn.bearings_identical else 0.0
     chunks, off = [head], N_HEAD
     for name in ARRAYS:
         a = np.ascontiguousarray(arrays[name], dtype=np.float64).ravel()
@@ -89,9 +102,18 @@ def pack(dyn) -> np.ndarray:
     return np.concatenate(chunks)
 
 
-def set_drive(p: np.ndarray, seg, unbalance: float) -> None:
-    """Write the current speed segment and the unbalance into p."""
+def set_drive(p: np.ndarray, seg, unbalance: float, phase: float = 0.0) -> None:
+    """Write the current speed segment and the unbalance (kg m, angle from the keyphasor mark in rad) into p."""
     p[H_W0], p[H_ALPHA], p[H_T0], p[H_PHI0], p[H_ME] = seg.omega0, seg.alpha, seg.t0, seg.phi0, unbalance
+    p[H_UPH] = phase
+
+
+@njit(cache=True, inline="always")
+def _half(p, name_idx, b):
+    """Bearing b's half of a per-bearing array (mu, params, padp, trig are stacked [L, R])."""
+    o = int(p[name_idx])
+    n = int(p[name_idx + 1]) // 2
+    return p[o + b * n:o + (b + 1) * n]
 
 
 @njit(cache=True, inline="always")
@@ -142,12 +164,13 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
     memo = _view(p, I_MEMO)
     key_n = 6 + 2 * n_pads
     diag = _view(p, I_DIAG).reshape((n_pads, N_DIAG))
-    params = _view(p, I_PARAMS)
+    params = _half(p, I_PARAMS, b)
+    use_memo = p[H_SAME] == 1.0   # different bearings: equal inputs do not mean equal outputs
     sx = MEMO_RTOL * params[P_C_P]                     # position scale: the pad clearance
     sv = sx * max(abs(w), 1.0)
     sd = sx / (params[P_R_P] + params[P_T_P])  # tilt that moves the pad edge by sx
     sdv = sd * max(abs(w), 1.0)
-    same = memo[0] == 1.0 and abs(memo[1] - X) <= sx and abs(memo[2] - Y) <= sx and abs(memo[3] - Xd) <= sv \
+    same = use_memo and memo[0] == 1.0 and abs(memo[1] - X) <= sx and abs(memo[2] - Y) <= sx and abs(memo[3] - Xd) <= sv \
         and abs(memo[4] - Yd) <= sv and memo[5] == w
     if same:
         for k in range(n_pads):
@@ -167,8 +190,9 @@ def _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad):
     ab = _view(p, I_AB)
     cav = _view(p, I_CAV0 if b == 0 else I_CAV1).reshape((n_pads, nunk))
     ph = _view(p, I_PH0 if b == 0 else I_PH1).reshape((n_pads, nunk))
-    bearing_nb.tpjb_forces(X, Y, Xd, Yd, dl, dld, w, _view(p, I_MU).reshape((n_pads, nth)), params, ip,
-                           _view(p, I_PADP).reshape((n_pads, 2)), _view(p, I_TRIG).reshape((n_pads, 8, nth)),
+    bearing_nb.tpjb_forces(X, Y, Xd, Yd, dl, dld, w, _half(p, I_MU, b).reshape((n_pads, nth)), params, ip,
+                           _half(p, I_PADP, b).reshape((n_pads, 2)),
+                           _half(p, I_TRIG, b).reshape((n_pads, N_TRIG, nth)),
                            _view(p, I_WZ), cav, ab.reshape((nunk, ab.size // nunk)), ph,
                            _view(p, I_WK).reshape((-1, nth)), F, M, diag, Fpad)
     memo[0] = 1.0
@@ -217,12 +241,18 @@ def rhs(t, y, p, out):
             s -= K[i, j] * q[j] + wd * Kst[i, j] * q[j] + w * G[i, j] * qd[j]
         Q[i] = s
     me = p[H_ME]
-    c = math.cos(phi)
-    sn = math.sin(phi)
+    c = math.cos(phi + p[H_UPH])
+    sn = math.sin(phi + p[H_UPH])
     fux = me * (w * w * c + wd * sn)
     fuy = me * (w * w * sn - wd * c)
+    seal = _view(p, I_SEAL)
+    if seal[S_ON] > 0.5:
+        sx, sy = _seal_force(y, p, w)
+        fux += sx
+        fuy += sy
     for i in range(nq):
         Q[i] += Dr[0, i] * fux + Dr[1, i] * fuy
+    free = _view(p, I_FREE)
     for b in range(2):
         X, Y, Xd, Yd = _journal(b, y, p, dl, dld)
         _bearing_eval(b, X, Y, Xd, Yd, dl, dld, w, p, F, M, Fpad)
@@ -231,7 +261,7 @@ def rhs(t, y, p, out):
         if npd > 0:
             a1 = int(p[H_DELTA_DOT]) + b * npd
             for k in range(n_pads):
-                out[a1 + k] = M[k] / p[H_JPAD]
+                out[a1 + k] = M[k] / p[H_JPAD] * free[b * n_pads + k]
     for i in range(nq):
         out[i] = qd[i]
         s = 0.0
@@ -241,7 +271,69 @@ def rhs(t, y, p, out):
     i_d = int(p[H_DELTA])
     i_dd = int(p[H_DELTA_DOT])
     for k in range(2 * npd):
-        out[i_d + k] = y[i_dd + k]
+        out[i_d + k] = y[i_dd + k] * free[k]
+
+
+@njit(cache=True)
+def _disk(y, p):
+    """Disk X, Y, X', Y' from the modal state."""
+    nq = int(p[H_NQ])
+    Dr = _view(p, I_DR).reshape((2, nq))
+    D0 = _view(p, I_D0)
+    x, yy, xd, yd = D0[0], D0[1], 0.0, 0.0
+    for j in range(nq):
+        x += Dr[0, j] * y[j]
+        yy += Dr[1, j] * y[j]
+        xd += Dr[0, j] * y[nq + j]
+        yd += Dr[1, j] * y[nq + j]
+    return x, yy, xd, yd
+
+
+@njit(cache=True)
+def _seal_force(y, p, w):
+    """Jeffcott disk-seal rub force on the disk (faults.seal_force): radial k (r - c), Coulomb friction mu k (r - c)
+    against the disk surface's sliding velocity at the contact (omega R_disk + tangential whirl velocity)."""
+    seal = _view(p, I_SEAL)
+    x, yy, xd, yd = _disk(y, p)
+    dx = x - seal[S_CX]
+    dy = yy - seal[S_CY]
+    r = math.sqrt(dx * dx + dy * dy)
+    if r <= seal[S_CLEAR]:
+        return 0.0, 0.0
+    nx = dx / r
+    ny = dy / r
+    fn = seal[S_K] * (r - seal[S_CLEAR])
+    vt = w * seal[S_R] + (-ny * xd + nx * yd)
+    sg = 1.0 if vt > 0.0 else (-1.0 if vt < 0.0 else 0.0)
+    return -fn * nx + seal[S_MU] * fn * sg * ny, -fn * ny - seal[S_MU] * fn * sg * nx
+
+
+@njit(cache=True)
+def _seal_jacobian(y, p, w, dF):
+    """d(F_X, F_Y)/d(X, Y) of the seal force (friction sign held; dF[:] = 0 out of contact)."""
+    seal = _view(p, I_SEAL)
+    for a in range(2):
+        dF[a, 0] = 0.0
+        dF[a, 1] = 0.0
+    x, yy, xd, yd = _disk(y, p)
+    dx = x - seal[S_CX]
+    dy = yy - seal[S_CY]
+    r = math.sqrt(dx * dx + dy * dy)
+    c = seal[S_CLEAR]
+    if seal[S_ON] < 0.5 or r <= c:
+        return
+    vt = w * seal[S_R] + (-dy * xd + dx * yd) / r
+    ms = seal[S_MU] * (1.0 if vt > 0.0 else (-1.0 if vt < 0.0 else 0.0))
+    k = seal[S_K]
+    g = k * (1.0 - c / r)                 # F = -g (dx - ms dy, dy + ms dx)
+    gx = k * c * dx / (r * r * r)
+    gy = k * c * dy / (r * r * r)
+    ax = dx - ms * dy
+    ay = dy + ms * dx
+    dF[0, 0] = -gx * ax - g
+    dF[0, 1] = -gy * ax + g * ms
+    dF[1, 0] = -gx * ay - g * ms
+    dF[1, 1] = -gy * ay - g
 
 
 @njit(cache=True)
@@ -315,7 +407,7 @@ def jac(t, y, p, f, J):
     K = _view(p, I_K).reshape((nq, nq))
     Kst = _view(p, I_KST).reshape((nq, nq))
     Jr = _view(p, I_JR).reshape((2, 2, nq))
-    params = _view(p, I_PARAMS)
+    params = _half(p, I_PARAMS, 0)
     C_p = params[P_C_P]
     Rt = params[P_R_P] + params[P_T_P]
     hx = 1e-7 * C_p
@@ -333,8 +425,19 @@ def jac(t, y, p, f, J):
             dQ[i, nq + j] = -w * G[i, j]
     i_d = int(p[H_DELTA])
     i_dd = int(p[H_DELTA_DOT])
+    free = _view(p, I_FREE)
     for k in range(2 * npd):
-        J[i_d + k, i_dd + k] = 1.0
+        J[i_d + k, i_dd + k] = free[k]
+    if _view(p, I_SEAL)[S_ON] > 0.5:
+        Dr = _view(p, I_DR).reshape((2, nq))
+        dS = np.zeros((2, 2))
+        _seal_jacobian(y, p, w, dS)
+        for i in range(nq):
+            for j in range(nq):
+                s_q = 0.0
+                for a in range(2):
+                    s_q += Dr[a, i] * (dS[a, 0] * Dr[0, j] + dS[a, 1] * Dr[1, j])
+                dQ[i, j] += s_q
     F0 = np.empty(2)
     M0 = np.empty(n_pads)
     P0 = np.empty((n_pads, 2))
@@ -370,9 +473,10 @@ def jac(t, y, p, f, J):
             continue
         r0 = i_dd + b * npd                      # rows of this bearing's tilt accelerations
         for k in range(n_pads):
+            fk = free[b * n_pads + k]
             for j in range(nq):
-                J[r0 + k, j] = (dM[k, 0] * Jr[b, 0, j] + dM[k, 1] * Jr[b, 1, j]) / p[H_JPAD]
-                J[r0 + k, nq + j] = (dM[k, 2] * Jr[b, 0, j] + dM[k, 3] * Jr[b, 1, j]) / p[H_JPAD]
+                J[r0 + k, j] = (dM[k, 0] * Jr[b, 0, j] + dM[k, 1] * Jr[b, 1, j]) / p[H_JPAD] * fk
+                J[r0 + k, nq + j] = (dM[k, 2] * Jr[b, 0, j] + dM[k, 3] * Jr[b, 1, j]) / p[H_JPAD] * fk
         for mode in range(2):                    # 0: all tilts perturbed, 1: all tilt rates
             h = hd if mode == 0 else hdv
             for k in range(n_pads):
@@ -392,7 +496,7 @@ def jac(t, y, p, f, J):
                 gy = (P1[k, 1] - P0[k, 1]) / h
                 for i in range(nq):
                     dQ[i, c0 + k] += Jr[b, 0, i] * gx + Jr[b, 1, i] * gy
-                J[r0 + k, c0 + k] = (M1[k] - M0[k]) / h / p[H_JPAD]
+                J[r0 + k, c0 + k] = (M1[k] - M0[k]) / h / p[H_JPAD] * free[b * n_pads + k]
     for i in range(nq):
         for j in range(n):
             s = 0.0
