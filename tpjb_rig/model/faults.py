@@ -165,6 +165,11 @@ ALIASES = {"misalignment": "side_load"}
 
 # ------------------------------------------------------------------------------------------ parsing
 def _number(where, key, value, lo, hi, unit):
+    if isinstance(value, str):      # PyYAML reads 5.0e7 (no exponent sign) as a string
+        try:
+            value = float(value)
+        except ValueError:
+            pass
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(f"{where}.{key}", value, f"a finite number in [{lo:g}, {hi:g}] {unit}".rstrip())
     if not lo <= value <= hi:

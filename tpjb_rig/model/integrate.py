@@ -57,7 +57,7 @@ class SpeedProfile:
         """From time t, move to omega_target at |ramp| rad/s^2 (ramp <= 0 or inf: step change)."""
         if not omega_target > 0.0:
             raise ValueError(f"speed must be > 0 rad/s, got {omega_target}")
-        self.seg = [s for s in self.seg if s.t0 < t]
+        self.seg = [s for s in self.seg if s.t0 < t] or self.seg[:1]   # a change at the very start keeps it
         last = self.seg[-1]
         w_now, phi_now = last.omega(t), last.phi(t)
         last.t1 = t

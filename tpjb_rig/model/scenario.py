@@ -66,6 +66,11 @@ def _plain(v):
 
 
 def _num(key, value, lo, hi, unit="", lo_open=False):
+    if isinstance(value, str):      # PyYAML reads 5.0e7 (no exponent sign) as a string
+        try:
+            value = float(value)
+        except ValueError:
+            pass
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(key, value, f"a finite number in [{lo:g}, {hi:g}] {unit}".rstrip())
     if (value <= lo if lo_open else value < lo) or value > hi:
