@@ -57,9 +57,9 @@ def add_parsers(sub) -> None:
                    help="revolutions discarded before the summary (default from config)")
     p.add_argument("--isoviscous", action="store_true")
     p.add_argument("--out", required=True, help="output file (.npz or .h5)")
-    # --scenario FILE.yaml replaces --speed/--unbalance/--revolutions|--duration (docs/INTERFACES.md "Scenarios");
-    # kept out of --help so the recorded help text of simulate stays as it was
-    p.add_argument("--scenario", action=_ScenarioAction, default=None, metavar="FILE.yaml", help=argparse.SUPPRESS)
+    p.add_argument("--scenario", action=_ScenarioAction, default=None, metavar="FILE.yaml",
+                   help="a timeline of speed, unbalance and fault events (config/scenarios/); replaces --speed, "
+                        "--unbalance and --revolutions/--duration; labels are stored with the time series")
     p.set_defaults(handler=run_simulate)
 
 
