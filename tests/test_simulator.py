@@ -163,7 +163,7 @@ def test_integration_divergence_publishes_an_error_status_and_stops(rig):
     got = {}
     subscribe_all(probe, got)
     assert spin_until(ex, lambda: len(got["/rig/probes"]) >= 5, 30.0)
-    sim.stepper = DivergingStepper()
+    sim.runner.stepper = DivergingStepper()              # the runner drives whatever stepper it holds
     assert spin_until(ex, lambda: sim.done, 10.0)
     published = dict(sim.counts)
     spin_until(ex, lambda: any(s.state.startswith("error") for s in got["/rig/status"]), 5.0)

@@ -12,7 +12,7 @@ def add_parsers(sub) -> None:
     """The rig subcommand."""
     p = sub.add_parser("run", help="launch the rig: one process per node, record MCAP, view in rerun")
     add_common(p)
-    p.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated seconds")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="simulated seconds")
     p.add_argument("--record", default=None, metavar="PATH", help="MCAP path (default runs/<stamp>/rig.mcap)")
     p.add_argument("--viewer", choices=["web", "native", "rrd", "none"], default=None)
     p.add_argument("--domain-id", type=int, default=None)
@@ -20,6 +20,9 @@ def add_parsers(sub) -> None:
                    help="physics behind the simulator (default tpjb; linear = fast stand-in rotor)")
     p.add_argument("--real-time-factor", type=float, default=None, metavar="RTF",
                    help="sim s per wall s (default 1.0; 0 = as fast as possible)")
+    p.add_argument("--scenario", default=None, metavar="FILE.yaml",
+                   help="timeline of speed, unbalance and fault events in sim time (config/scenarios/); its "
+                        "duration is the run's (a shorter --duration runs its beginning)")
     p.add_argument("--nodes", default=None, metavar="LIST",
                    help="comma-separated subset of nodes to start (simulator and recorder always run)")
     p.set_defaults(handler=run_rig)
@@ -35,6 +38,21 @@ def check_run_args(args) -> None:
             raise TpjbRigError(f"{flag} = {value!r}: must be in [{lo:g}, {hi:g}]")
 
 
+DEFAULT_DURATION = 10.0   # s of sim time without a scenario
+
+
+def run_duration(args) -> float:
+    """--duration, else the scenario's duration_s, else 10 s; longer than the scenario is an error."""
+    if not args.scenario:
+        return DEFAULT_DURATION if args.duration is None else float(args.duration)
+    from ..model.scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    if args.duration is not None and args.duration > sc.duration_s:
+        raise TpjbRigError(f"--duration = {args.duration:g} s: the scenario {args.scenario} ends at "
+                           f"{sc.duration_s:g} s (give at most that, or none)")
+    return float(sc.duration_s if args.duration is None else args.duration)
+
+
 def run_rig(args) -> int:
     """Validate, launch, watch, stop, summarise; non-zero if a node failed."""
     from ..model.params import load_config
@@ -45,9 +63,10 @@ def run_rig(args) -> int:
     cfg = load_config(args.config, args.overrides)          # ConfigError names the key, before any node starts
     check_overrides(args.model or "tpjb", args.overrides)  # a --set the run's model would ignore is an error
     check_rig_ranges(cfg)
-    plan = make_plan(RunOptions(duration=args.duration, record=args.record, viewer=args.viewer, nodes=args.nodes,
+    duration = run_duration(args)
+    plan = make_plan(RunOptions(duration=duration, record=args.record, viewer=args.viewer, nodes=args.nodes,
                                 domain_id=args.domain_id, model=args.model,
-                                real_time_factor=args.real_time_factor), cfg)
+                                real_time_factor=args.real_time_factor, scenario=args.scenario), cfg)
     prepare_run_dir(plan)
     progress_out = sys.stderr if args.json else sys.stdout     # --json: stdout holds the summary JSON only
     outcome, problems = launch(plan, announce=lambda text: print(f"tpjb-rig run: {text}", file=progress_out,

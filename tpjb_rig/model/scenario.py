@@ -281,6 +281,15 @@ class ScenarioRunner:
         """rad in [0, 2 pi)."""
         return cmath.phase(self._me) % TWO_PI if self._me != 0 else 0.0
 
+    @property
+    def revolution(self) -> int:
+        """Completed revolutions since the start of the run (across stepper rebuilds)."""
+        return int(self.stepper.revolution) + self._rev_offset
+
+    def resume_from(self, state, t0: float, phi0: float) -> None:
+        """Continue this runner from another run's physical state, time and shaft angle (a model rebuild)."""
+        self._new_stepper(self.stepper.speed_rpm, state, t0, phi0)
+
     def apply(self, event: dict) -> Event:
         """Queue a live event ({speed|unbalance|inject|remove: {...}}) for the next block boundary; returns it."""
         ev, _ = parse_event({k: v for k, v in event.items() if k != "t"}, -1, None)
@@ -381,6 +390,12 @@ class ScenarioRunner:
             contact=(bool(np.any(asp[:, 0] > 0.0)), bool(np.any(asp[:, 1] > 0.0))),
             max_asperity_force=(float(asp[:, 0].max()), float(asp[:, 1].max())),
             seal_contact=seal_on, max_seal_force=seal_max)
+
+
+def manual_scenario(speed_rpm: float, unbalance: float, duration_s: float = 1e5) -> Scenario:
+    """The scenario of a run driven by hand (parameters, `tpjb-rig event`): hold at speed, no events, no rebasing."""
+    return parse_scenario({"name": "", "duration_s": duration_s, "rebase_rpm": 0.0,
+                           "initial": {"speed_rpm": speed_rpm, "unbalance": unbalance}, "events": []})
 
 
 def run_scenario(system, scenario, sample_rate=None, block_size=None):

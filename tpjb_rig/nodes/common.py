@@ -36,12 +36,14 @@ TOPICS: dict[str, tuple[str, QoSProfile]] = {
     "/rig/status": ("tpjb_rig_msgs/msg/RigStatus", STATUS_QOS),
     "/truth/bearing/L": ("tpjb_rig_msgs/msg/BearingState", TRUTH_QOS),
     "/truth/bearing/R": ("tpjb_rig_msgs/msg/BearingState", TRUTH_QOS),
+    "/truth/labels": ("tpjb_rig_msgs/msg/Labels", TRUTH_QOS),
     "/monitor/spectrum": ("tpjb_rig_msgs/msg/Spectrum", MONITOR_QOS),
     "/monitor/poincare": ("tpjb_rig_msgs/msg/PoincareSet", MONITOR_QOS),
     "/monitor/rub": ("tpjb_rig_msgs/msg/RubStatus", MONITOR_QOS),
     "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", MONITOR_QOS),
 }
-SIMULATOR_TOPICS = ("/clock", "/rig/probes", "/rig/keyphasor", "/rig/status", "/truth/bearing/L", "/truth/bearing/R")
+SIMULATOR_TOPICS = ("/clock", "/rig/probes", "/rig/keyphasor", "/rig/status", "/truth/bearing/L", "/truth/bearing/R",
+                    "/truth/labels")
 
 
 def sim_time_override() -> Parameter:

@@ -74,6 +74,8 @@ class RunPlan:
     params: dict[str, dict] = field(default_factory=dict)
     config_path: Path | None = None      # the merged, validated config the nodes read (run_dir/config.yaml)
     config_text: str = ""                # its YAML, written by launch() before any node starts
+    scenario_path: Path | None = None    # the scenario the simulator runs (run_dir/scenario.yaml), or None
+    scenario_text: str = ""
     status: dict = field(default_factory=dict)   # filled by launch: failed node, stop signal, recovery
 
 
@@ -123,6 +125,7 @@ class RunOptions:
     domain_id: int | None = None
     model: str | None = None
     real_time_factor: float | None = None
+    scenario: str | None = None          # scenario YAML path (timeline in sim time; model.scenario)
 
 
 # simulation keys the rig reads; the others are for `simulate` and `sweep` (transient/sampled revolutions)
@@ -165,14 +168,31 @@ def make_plan(options: RunOptions, cfg) -> RunPlan:
            "wait_for_node": "rig_recorder", "report_path": str(run_dir / "simulator.json"),
            "wait_for_probe_nodes": ",".join(PROBE_NODES[n] for n in nodes if n in PROBE_NODES),
            "wait_timeout": 60.0}
+    scenario_path, scenario_text, metadata = None, "", f"config={config}"
+    if options.scenario:
+        from ..model.scenario import load_scenario
+        sc = load_scenario(options.scenario)                  # ConfigError names events[i].key, before any node
+        if (options.model or "tpjb") == "linear" and (sc.faults or any(e.kind in ("inject", "remove")
+                                                                     for e in sc.events)):
+            from ..errors import ConfigError
+            raise ConfigError("--scenario", options.scenario, "injects faults: they need --model tpjb")
+        scenario_path, scenario_text = run_dir / "scenario.yaml", Path(options.scenario).read_text()
+        sim.update({"scenario": str(scenario_path), "speed_rpm": sc.speed_rpm, "unbalance": sc.unbalance})
+        if sc.sample_rate:
+            sim["sample_rate"] = float(sc.sample_rate)
+        if sc.block_size:
+            sim["block_size"] = int(sc.block_size)
+        metadata += f",scenario={scenario_path}"
     params = {"simulator": sim,
-              "recorder": {"path": str(mcap), "report_path": str(run_dir / "recorder.json"), "use_sim_time": True},
+              "recorder": {"path": str(mcap), "report_path": str(run_dir / "recorder.json"), "use_sim_time": True,
+                           "metadata_files": metadata},
               "fft_monitor": {"use_sim_time": True},
               "poincare_monitor": {"use_sim_time": True},
               "rub_detector": {"use_sim_time": True},
               "rerun_bridge": {"use_sim_time": True, "viewer": viewer, "rrd_path": str(rrd) if rrd else "",
                                "config": config}}
-    return RunPlan(run_dir, mcap, rrd, viewer, int(domain), nodes, params, config_path, cfg.to_yaml())
+    return RunPlan(run_dir, mcap, rrd, viewer, int(domain), nodes, params, config_path, cfg.to_yaml(),
+                   scenario_path=scenario_path, scenario_text=scenario_text)
 
 
 def prepare_run_dir(plan: RunPlan) -> None:
@@ -402,6 +422,8 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
     if plan.config_path is not None:
         from ..record.atomic import write_text_atomic
         write_text_atomic(plan.config_path, plan.config_text)
+    if plan.scenario_path is not None:
+        write_text_atomic(plan.scenario_path, plan.scenario_text)
     announce(f"{', '.join(plan.nodes)} on ROS domain {plan.domain_id} (loopback), logs in {log_dir}")
     # install both handlers explicitly: a launcher started as a background job of a non-interactive shell
     # inherits SIGINT as "ignored", and Python then never turns Ctrl-C into KeyboardInterrupt

@@ -9,6 +9,7 @@ Run: python -m tpjb_rig.nodes.recorder --ros-args -p path:=runs/x/rig.mcap -p us
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import sys
 
 import numpy as np
@@ -25,6 +26,16 @@ FLUSH_CHECK_S = 0.25      # wall s between checks of the open chunk's age
 MAX_CHUNK_WALL_S = 1.0    # a chunk is written after at most this much wall time (a slow simulator)
 
 
+def run_metadata(spec: str) -> dict[str, dict[str, str]]:
+    """MCAP metadata records of the run: tpjb_rig.<name> = {path, text} of each NAME=PATH (read now, at start)."""
+    out = {}
+    for item in [x for x in spec.split(",") if x.strip()]:
+        name, _, path = item.partition("=")
+        text = Path(path).read_text()
+        out[f"tpjb_rig.{name.strip()}"] = {"path": str(path), "text": text}
+    return out
+
+
 class RecorderNode(Node):
     """One raw subscription per topic; the channel is registered with its publishers' QoS on the first message."""
 
@@ -34,6 +45,9 @@ class RecorderNode(Node):
         topics = declare_string(self, "topics", ",".join(TOPICS), "comma-separated topics ('' = all rig topics)")
         self.report_path = declare_string(self, "report_path", "", "JSON file for the final counts ('' = stdout)")
         self.writer = Rosbag2McapWriter(self.path)
+        metadata = declare_string(self, "metadata_files", "", "NAME=PATH,... text files stored as MCAP metadata "
+                                                             "records tpjb_rig.NAME (the run's config, scenario)")
+        self.writer.metadata.update(run_metadata(metadata))
         make_reserve(self.writer.path)     # freed on a full disk: room for the summary, the JSON reports, the logs
         self.latency_ns: list[int] = []
         self.errors: list[str] = []

@@ -18,10 +18,12 @@ from ..errors import IntegrationDiverged, TpjbRigError
 from .common import (TOPICS, SIMULATOR_TOPICS, QosGuard, check_choices, declare_float, declare_int, declare_string,
                      msg_class, run_node)
 from ..record.atomic import free_space_text, write_text_atomic
-from ..record.messages import bearing_state_msg, clock_msg, keyphasor_msg, probe_block_msg, rig_status_msg
+from ..record.messages import (bearing_state_msg, clock_msg, keyphasor_msg, labels_msg, probe_block_msg,
+                               rig_status_msg)
 
 CHOICES = {"surface": ("rough", "smooth"), "model": ("tpjb", "linear")}
 REBUILD = ("sample_rate", "surface", "model", "config")   # need a new model or stepper
+REGIME_WINDOW, REGIME_EVERY = 128, 16                     # truth Poincare points classified, and how often
 STATUS_PERIOD = 0.1                                       # s of sim time between RigStatus messages
 REPORT_PREFIX = "TPJB_SIMULATOR_REPORT "
 PROGRESS_PREFIX = "TPJB_SIMULATOR_PROGRESS "             # the line the launcher relays to the terminal
@@ -35,6 +37,40 @@ def build_model(model: str, config: str, surface: str):
         return LinearRotorSystem.from_config(config or None, overrides)
     from ..model.system import RotorBearingSystem
     return RotorBearingSystem.from_config(config or None, overrides)
+
+
+def parse_live_event(text) -> dict:
+    """A `tpjb-rig event` / parameter `event` value: a YAML/JSON mapping {speed|unbalance|inject|remove: {...}},
+    validated like a scenario event (ConfigError names the key and the allowed range)."""
+    import yaml
+
+    from ..errors import ConfigError
+    from ..model.scenario import parse_event
+    try:
+        ev = yaml.safe_load(text) if isinstance(text, str) else text
+    except yaml.YAMLError as exc:
+        raise ConfigError("event", text, f"not valid YAML/JSON ({exc})") from None
+    parse_event({k: v for k, v in (ev or {}).items() if k != "t"} if isinstance(ev, dict) else ev, -1)
+    return ev
+
+
+class TruthRegime:
+    """Motion class of the exact once-per-rev states of journal L (the truth behind /truth/labels)."""
+
+    def __init__(self):
+        from collections import deque
+        self.points = deque(maxlen=REGIME_WINDOW)
+        self.new, self.regime = 0, "unknown"
+
+    def update(self, journal_marks) -> str:
+        from ..analysis.classify import classify_poincare
+        for xy in journal_marks:
+            self.points.append((float(xy[0]), float(xy[1])))
+            self.new += 1
+        if self.new >= REGIME_EVERY and len(self.points) >= 36:
+            self.new = 0
+            self.regime = classify_poincare(list(self.points)).regime
+        return self.regime
 
 
 class SimulatorNode(Node):
@@ -57,6 +93,8 @@ class SimulatorNode(Node):
         declare_string(self, "wait_for_probe_nodes", "", "comma-separated nodes to await on /rig/probes (monitors)")
         declare_float(self, "wait_timeout", 30.0, 0.0, 600.0, "s of wall time to wait for the awaited nodes")
         declare_float(self, "progress_period", 3.0, 0.0, 3600.0, "wall s between progress lines on stdout; 0 = none")
+        declare_string(self, "scenario", "", "scenario YAML (timeline of speed, unbalance, faults; '' = none)")
+        declare_string(self, "event", "", "set to inject a scenario event now (YAML/JSON, `tpjb-rig event`)")
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.qos = QosGuard(self)
@@ -68,7 +106,8 @@ class SimulatorNode(Node):
         self.exit_code, self.done, self.error, self.wall_end = 0, False, "", None
         self.rev_offset, self.last_status_t = 0, -math.inf
         self.last_progress_wall = time.monotonic()
-        self.system = self.stepper = None
+        self.system = self.runner = None
+        self.truth_regime = TruthRegime()
         self.rebuild(t0=0.0, phi0=0.0, keep_state=False)
         self.wall_start = self.wait_start = time.monotonic()
         self.sim_start = 0.0
@@ -90,20 +129,52 @@ class SimulatorNode(Node):
         rtf = self.p("real_time_factor")
         return rtf > 0 and (self.stepper.t - self.sim_start) > (time.monotonic() - self.wall_start) * rtf
 
+    @property
+    def stepper(self):
+        """The stepper the scenario runner drives now (a fault event replaces it)."""
+        return self.runner.stepper if self.runner is not None else None
+
     def rebuild(self, t0: float, phi0: float, keep_state: bool) -> None:
-        """New model/stepper from the parameters, continuing at t0 (and from the current state if asked)."""
-        state = self.stepper.state() if (keep_state and self.stepper is not None) else None
-        if self.stepper is not None:
-            self.rev_offset += int(self.stepper.revolution)
+        """New model and scenario runner from the parameters, continuing at t0 (and from the current state if asked).
+
+        Every run goes through model.scenario.ScenarioRunner: the `scenario` file's timeline, or a hand-driven
+        scenario (hold at speed_rpm) that the speed/unbalance parameters and `event` steer."""
+        from ..model.scenario import ScenarioRunner, load_scenario, manual_scenario
+
+        state = self.stepper.state() if (keep_state and self.runner is not None) else None
+        if self.runner is not None:
+            self.rev_offset += self.runner.revolution
         self.system = build_model(self.p("model"), self.p("config"), self.p("surface"))
-        self.stepper = self.system.stepper(self.p("speed_rpm"), self.p("unbalance"), self.p("sample_rate"),
-                                           initial_state=state, t0=t0, phi0=phi0)
+        scenario = (load_scenario(self.p("scenario")) if self.p("scenario") else
+                    manual_scenario(self.p("speed_rpm"), self.p("unbalance")))
+        self.runner = ScenarioRunner(self.system, scenario, self.p("sample_rate"), self.p("block_size"))
+        if state is not None or t0 or phi0:
+            self.runner.resume_from(state, t0, phi0)
 
     def on_set_parameters(self, params) -> SetParametersResult:
         """Reject unknown choices, non-finite numbers and a config path that is not a file, with the reason."""
         for p in params:
             if p.name == "config" and p.value and not Path(p.value).is_file():
                 return SetParametersResult(successful=False, reason=f"config = {p.value!r}: no such file")
+            if p.name == "scenario" and self.runner is not None:
+                return SetParametersResult(successful=False, reason="scenario is chosen at start; inject events "
+                                                                    "with the `event` parameter")
+            if p.name == "event" and p.value:
+                try:
+                    parse_live_event(p.value)
+                except TpjbRigError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+            if p.name in ("speed_rpm", "ramp_rpm_per_s") and self.runner is not None:
+                pend = {q.name: q.value for q in params}
+                ramp, rpm = pend.get("ramp_rpm_per_s", self.p("ramp_rpm_per_s")), pend.get("speed_rpm", self.p("speed_rpm"))
+                try:
+                    parse_live_event({"speed": {"profile": "ramp", "rpm": rpm, "rate_rpm_per_s": ramp}
+                                      if ramp > 0 else {"profile": "hold", "rpm": rpm}})
+                except TpjbRigError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+            if p.name in REBUILD and self.p("scenario") and self.runner is not None:
+                return SetParametersResult(successful=False, reason=f"{p.name} is fixed while a scenario runs "
+                                                                    f"({self.p('scenario')})")
         return check_choices(params, CHOICES)
 
     def on_parameters_set(self, params) -> None:
@@ -116,9 +187,15 @@ class SimulatorNode(Node):
                 self.fail(f"cannot rebuild the model: {type(exc).__name__}: {exc}")
                 return
         if names & {"speed_rpm", "ramp_rpm_per_s"}:
-            self.stepper.set_speed(self.p("speed_rpm"), self.p("ramp_rpm_per_s"))
+            ramp = self.p("ramp_rpm_per_s")
+            self.runner.apply({"speed": {"profile": "ramp", "rpm": self.p("speed_rpm"), "rate_rpm_per_s": ramp}
+                               if ramp > 0 else {"profile": "hold", "rpm": self.p("speed_rpm")}})
         if "unbalance" in names:
-            self.stepper.set_unbalance(self.p("unbalance"))
+            self.runner.apply({"unbalance": {"set": self.p("unbalance"),
+                                             "phase_deg": math.degrees(self.runner.unbalance_phase)}})
+        if "event" in names and self.p("event"):
+            ev = self.runner.apply(parse_live_event(self.p("event")))
+            self.get_logger().info(f"event queued for the next block: {ev.describe()}")
         if names & {"real_time_factor", "block_size", "sample_rate"}:
             self.wall_start, self.sim_start = time.monotonic(), self.stepper.t
             self.timer.cancel()
@@ -159,15 +236,15 @@ class SimulatorNode(Node):
         if self.ahead_of_wall_clock():
             return
         try:
-            blk = self.stepper.advance(self.p("block_size"))
+            blk, labels = self.runner.advance_block()
         except (IntegrationDiverged, ValueError, TpjbRigError) as exc:
             self.fail(f"{type(exc).__name__}: {exc}")
             return
         self.last_block = blk
-        self.publish_block(blk)
+        self.publish_block(blk, labels)
         self.maybe_print_progress()
         duration = self.p("duration")
-        if duration > 0.0 and self.stepper.t >= duration - 0.5 / self.p("sample_rate"):
+        if self.runner.done or (duration > 0.0 and self.stepper.t >= duration - 0.5 / self.p("sample_rate")):
             self.publish_status(self.stepper.t, "finished")
             self.done, self.wall_end = True, time.monotonic()
 
@@ -176,7 +253,7 @@ class SimulatorNode(Node):
         self.pubs[topic].publish(msg)
         self.counts[topic] += 1
 
-    def publish_block(self, blk) -> None:
+    def publish_block(self, blk, labels) -> None:
         """Clock first (end of block), then the block's messages stamped with its first sample."""
         fs = self.last_fs = self.p("sample_rate")
         self.publish("/clock", clock_msg(float(blk.t[-1]) + 1.0 / fs))
@@ -186,11 +263,13 @@ class SimulatorNode(Node):
             self.publish("/rig/keyphasor", kp)
         self.publish("/truth/bearing/L", bearing_state_msg(blk, 0))
         self.publish("/truth/bearing/R", bearing_state_msg(blk, 1))
+        regime = self.truth_regime.update(blk.keyphasor.journal[:, 0, :])
+        self.publish("/truth/labels", labels_msg(labels, len(blk), regime))
         self.blocks += 1
         self.samples += len(blk)
         if blk.t[0] - self.last_status_t >= STATUS_PERIOD - 0.5 / fs:
             self.last_status_t = float(blk.t[0])
-            ramping = abs(self.stepper.speed_rpm - self.p("speed_rpm")) > 1e-6
+            ramping = abs(self.stepper.speed_rpm - self.runner.target_rpm) > 1e-6
             self.publish_status(float(blk.t[0]), "ramping" if ramping else "running")
 
     def maybe_print_progress(self) -> None:
@@ -212,7 +291,7 @@ class SimulatorNode(Node):
     def publish_status(self, t: float, state: str) -> None:
         """RigStatus; its counters include this message's own blocks."""
         self.publish("/rig/status", rig_status_msg(
-            t, self.stepper.speed_rpm, self.p("speed_rpm"), self.p("unbalance"), self.achieved_rtf(),
+            t, self.stepper.speed_rpm, self.runner.target_rpm, self.runner.unbalance, self.achieved_rtf(),
             self.p("real_time_factor"), self.blocks, self.samples, self.p("surface"), state))
 
     def fail(self, reason: str) -> None:

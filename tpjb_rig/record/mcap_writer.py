@@ -184,6 +184,7 @@ class Rosbag2McapWriter:
         self.t_min: int | None = None
         self.t_max: int | None = None
         self.closed = False
+        self.metadata: dict[str, dict[str, str]] = {}   # name -> {key: text}: written at close, before rosbag2
 
     def add_channel(self, topic: str, type_name: str, qos_entries: list[dict] | None = None,
                     type_hash: str = "") -> int:
@@ -253,6 +254,8 @@ class Rosbag2McapWriter:
         self.closed = True
         try:
             self._writer.flush()   # every chunk before the metadata record: a file cut during close keeps them
+            for name, record in self.metadata.items():
+                self._writer.add_metadata(name, {str(k): str(v) for k, v in record.items()})
             self._writer.add_metadata("rosbag2", bag_metadata_record(self.bag_metadata()))
             self._writer.finish()
         finally:

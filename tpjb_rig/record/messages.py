@@ -253,3 +253,42 @@ def diagnostics_fields(msg) -> list[dict]:
     return [{"t": t, "level": diagnostic_level(s), "name": str(s.name), "message": str(s.message),
              "hardware_id": str(s.hardware_id), "values": {str(kv.key): str(kv.value) for kv in s.values}}
             for s in msg.status]
+
+
+# --------------------------------------------------------------------------------------------- Labels
+def labels_msg(labels, n_samples: int, regime: str = "unknown"):
+    """/truth/labels of one block from a model.scenario.BlockLabels (stamp = the block's first sample)."""
+    import json as _json
+    msg = msg_class("tpjb_rig_msgs/msg/Labels")()
+    msg.header.stamp = time_msg(labels.t_start)
+    msg.header.frame_id = "rotor"
+    msg.scenario, msg.block, msg.n_samples = labels.scenario, int(labels.block), int(n_samples)
+    msg.speed_profile, msg.speed_target_rpm = labels.speed_profile, float(labels.speed_target_rpm)
+    msg.unbalance, msg.unbalance_phase_deg = float(labels.unbalance), float(labels.unbalance_phase_deg)
+    msg.fault_names = [str(f["name"]) for f in labels.faults]
+    msg.fault_bearings = [str(f.get("bearing", "")) for f in labels.faults]
+    msg.fault_severities = f64([float(f["severity"]) for f in labels.faults])
+    msg.fault_units = [str(f.get("unit", "")) for f in labels.faults]
+    msg.contact_l, msg.contact_r = bool(labels.contact[0]), bool(labels.contact[1])
+    msg.max_asperity_force_l, msg.max_asperity_force_r = (float(labels.max_asperity_force[0]),
+                                                          float(labels.max_asperity_force[1]))
+    msg.seal_contact, msg.max_seal_force = bool(labels.seal_contact), float(labels.max_seal_force)
+    msg.regime = str(regime)
+    msg.events_json = _json.dumps(labels.events, sort_keys=True, default=str)
+    return msg
+
+
+def labels_fields(msg) -> dict:
+    """A Labels message as plain values (faults as a list of {name, bearing, severity, unit})."""
+    import json as _json
+    sev = as_f64(msg.fault_severities)
+    return {"t": seconds(msg.header.stamp), "scenario": str(msg.scenario), "block": int(msg.block),
+            "n_samples": int(msg.n_samples), "speed_profile": str(msg.speed_profile),
+            "speed_target_rpm": float(msg.speed_target_rpm), "unbalance": float(msg.unbalance),
+            "unbalance_phase_deg": float(msg.unbalance_phase_deg),
+            "faults": [{"name": str(n), "bearing": str(b), "severity": float(s), "unit": str(u)}
+                       for n, b, s, u in zip(msg.fault_names, msg.fault_bearings, sev, msg.fault_units)],
+            "contact": (bool(msg.contact_l), bool(msg.contact_r)),
+            "max_asperity_force": (float(msg.max_asperity_force_l), float(msg.max_asperity_force_r)),
+            "seal_contact": bool(msg.seal_contact), "max_seal_force": float(msg.max_seal_force),
+            "regime": str(msg.regime), "events": _json.loads(msg.events_json or "[]")}
