@@ -34,3 +34,14 @@ class InterfaceMissing(TpjbRigError, ImportError):
 
 class RecordingError(TpjbRigError, ValueError):
     """A recording (MCAP) lacks a topic or field that the command needs; the message names it."""
+
+
+class ShootingNotConverged(TpjbRigError, RuntimeError):
+    """Newton shooting for a periodic orbit did not converge; residual_history holds the weighted residual
+    max_i |x_i(nT) - x_i(0)| / atol_i of every Newton iterate (NaN: a rejected last step)."""
+
+    def __init__(self, reason: str, residual_history, iterations: int):
+        self.reason, self.residual_history, self.iterations = reason, list(residual_history), int(iterations)
+        hist = ", ".join(f"{r:.3g}" for r in self.residual_history)
+        super().__init__(f"shooting did not converge after {iterations} Newton steps: {reason}; "
+                         f"residual history [{hist}]")
