@@ -47,7 +47,7 @@ def multiplier_kind(mu: complex) -> str:
 
 def floquet(M: np.ndarray, unit_tol: float = UNIT_TOL) -> Floquet:
     """Multipliers = eigenvalues of the monodromy matrix M; stable if all |mu| < 1 + unit_tol."""
-    mu = np.linalg.eigvals(np.asarray(M, float))
+    mu = np.linalg.eigvals(np.asarray(M))
     mu = mu[np.argsort(-np.abs(mu), kind="stable")]
     mod = np.abs(mu)
     crit = complex(mu[0])
@@ -62,7 +62,8 @@ def test_functions(mu: np.ndarray) -> dict:
     mu = np.asarray(mu, complex)
     cplx = mu[mu.imag > REAL_TOL * np.maximum(np.abs(mu), 1e-300)]
     return {"fold": float(np.prod(mu - 1.0).real), "period_doubling": float(np.prod(mu + 1.0).real),
-            "neimark_sacker": float(np.prod(np.abs(cplx) ** 2 - 1.0)) if cplx.size else 1.0}
+            "neimark_sacker": float(np.prod(np.abs(cplx) ** 2 - 1.0)) if cplx.size else 1.0,
+            "n_complex_pairs": int(cplx.size)}
 
 
 @dataclass
