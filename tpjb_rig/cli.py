@@ -127,6 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-compute", action="store_true",
                    help="do not run the two 6000 rpm points (smooth/rough) of Fig 4 if they are missing")
     p.set_defaults(handler="tpjb_rig.analysis.figures:cmd_figures")
+
+    # --- periodic orbits (tpjb_rig.analysis.periodic / continuation) ---------------------------
+    from .cli_periodic import add_parsers as add_periodic_parsers   # "tpjb_rig.cli_periodic:..." handlers
+    add_periodic_parsers(sub, _common)
     return parser
 
 

@@ -290,6 +290,30 @@ def floquet_mu(cor, u):
     return np.linalg.eigvals(m.monodromy)
 
 
+# ------------------------------------------------------------------------------------------ the rotor
+def rotor_factory(system, parameter: str, fixed: float, basis_speed_rpm: float | None = None):
+    """lam -> PeriodicProblem of the rotor model: parameter 'speed' (lam in rpm, m_e = fixed, one modal basis for
+    the whole branch: that of basis_speed_rpm) or 'unbalance' (lam in kg m, speed = fixed, its own basis)."""
+    from ..model.variational import rotor_problem
+    if parameter == "speed":
+        if basis_speed_rpm is None:
+            raise ValueError("speed continuation needs basis_speed_rpm (one modal basis along the branch)")
+        return lambda lam: rotor_problem(system, lam, fixed, basis_speed_rpm=basis_speed_rpm)
+    if parameter == "unbalance":
+        base = rotor_problem(system, fixed, 0.0)
+
+        def factory(lam):
+            from ..model import system_nb
+            import copy
+            prob = copy.copy(base)
+            prob.p = base.p.copy()
+            prob.p[system_nb.H_ME] = float(lam)
+            prob.parameters = dict(base.parameters, unbalance=float(lam))
+            return prob
+        return factory
+    raise ValueError(f"parameter must be 'speed' or 'unbalance', got {parameter!r}")
+
+
 # ------------------------------------------------------------------------------------------ store, figure
 def branches_to_dict(branches: list[Branch], meta: dict | None = None) -> dict:
     def c(z):

@@ -131,4 +131,11 @@ def rotor_problem(system, speed_rpm: float, unbalance: float, basis_speed_rpm: f
                            describe_check=dyn.check_reason)
     prob.dynamics = dyn
     prob.initial_state = dyn.initial_state(eq)
+
+    def section(rows):
+        """Poincare coordinates (m): journal L X, Y and disk X, Y of states at shaft angle 0."""
+        ch = outputs(rows)
+        return np.column_stack([ch["journal"][:, 0, 0], ch["journal"][:, 0, 1], ch["disk"][:, 0], ch["disk"][:, 1]])
+
+    prob.section = section
     return prob
