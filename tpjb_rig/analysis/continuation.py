@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import IntegrationDiverged, ShootingNotConverged
 from ..model.variational import DEFAULT_STEPS_PER_PERIOD, period_map
-from .periodic import floquet, shoot, test_functions, weighted_norm
+from .periodic import floquet, newton_step, shoot, test_functions, weighted_norm
 
 
 @dataclass
@@ -84,7 +84,7 @@ class _Corrector:
         K = np.vstack([Js, t_prev[None, :]])
         rhs = np.zeros(K.shape[0])
         rhs[-1] = 1.0
-        t = np.linalg.solve(K, rhs)
+        t = newton_step(K, rhs)
         t /= np.linalg.norm(t)
         return t if t @ t_prev >= 0 else -t
 
@@ -98,7 +98,7 @@ class _Corrector:
                 raise ShootingNotConverged("non-finite residual in the corrector", [], it)
             K = np.vstack([self.scaled(A, b), t[None, :]])
             g = np.concatenate([H / self.xs, [t @ (u - z_pred)]])
-            du = np.linalg.solve(K, -g)
+            du = newton_step(K, -g)
             u = u + du
             if weighted_norm(H, prob.atol) <= self.tol and np.max(np.abs(du[:-1] * self.xs) / prob.atol) <= 10 * self.tol:
                 x, lam = u[:-1] * self.xs, u[-1] * self.ls

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import IntegrationDiverged, ShootingNotConverged
-from ..model.variational import DEFAULT_STEPS_PER_PERIOD, PeriodicProblem, period_map
+from ..model.variational import DEFAULT_STEPS_PER_PERIOD, PeriodicProblem, integrate_periods, period_map
 
 UNIT_TOL = 1e-6          # |mu| within 1 +- UNIT_TOL counts as on the unit circle (neutral)
 REAL_TOL = 1e-7          # |Im mu| below this (relative to |mu|): a real multiplier
@@ -87,6 +87,19 @@ class PeriodicOrbit:
         return np.linspace(0.0, self.period * self.T, self.trajectory.shape[0])
 
 
+def newton_step(A: np.ndarray, b: np.ndarray, max_cond: float = 1e12) -> np.ndarray:
+    """Solve A dx = b; if A is (numerically) singular, the minimum-norm least-squares step (Gauss-Newton).
+
+    M - I is singular when a multiplier is exactly +1: at a fold, or for a neutral direction such as a pad whose
+    film is fully cavitated (no moment, free tilt: a double multiplier +1); the minimum-norm step leaves it alone."""
+    try:
+        if np.linalg.cond(A) < max_cond:
+            return np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.lstsq(A, b, rcond=1e-12)[0]
+
+
 def weighted_norm(r: np.ndarray, atol: np.ndarray) -> float:
     return float(np.max(np.abs(r) / atol))
 
@@ -96,7 +109,8 @@ def shoot(prob: PeriodicProblem, x0=None, period: int = 1, steps_per_period: int
     """Period-`period` orbit of prob by damped Newton shooting from x0 (default prob.initial_state).
 
     Converged when max_i |x_i(nT) - x_i(0)| / atol_i <= tol (atol: the integrator's absolute tolerances).
-    warmup_periods: integrate that many forcing periods (no sensitivities) first, to start nearer the attractor.
+    warmup_periods: integrate that many forcing periods first (adaptive NDF, model.variational.integrate_periods),
+    to start nearer the attractor.
     Raises ShootingNotConverged (with the residual history) if max_iter Newton steps do not get there.
     """
     if not (isinstance(period, (int, np.integer)) and 1 <= period <= 12):
@@ -107,7 +121,10 @@ def shoot(prob: PeriodicProblem, x0=None, period: int = 1, steps_per_period: int
     if x.shape != (prob.n,):
         raise ValueError(f"x0 has shape {x.shape}, expected ({prob.n},)")
     if warmup_periods:
-        x = period_map(prob, x, warmup_periods, steps_per_period, sensitivities=False).x_end
+        try:
+            x = integrate_periods(prob, x, warmup_periods)
+        except IntegrationDiverged as exc:
+            raise ShootingNotConverged(f"the warm-up integration diverged: {exc.reason}", [], 0) from exc
     hist, counters = [], {"rhs": 0, "jac": 0, "maps": 0}
 
     def evaluate(xx):
@@ -127,11 +144,7 @@ def shoot(prob: PeriodicProblem, x0=None, period: int = 1, steps_per_period: int
     while nr > tol:
         if it >= max_iter:
             raise ShootingNotConverged(f"no convergence in {max_iter} Newton steps (tol {tol:g})", hist, it)
-        A = m.monodromy - np.eye(prob.n)
-        try:
-            dx = np.linalg.solve(A, -r)
-        except np.linalg.LinAlgError:
-            raise ShootingNotConverged("M - I is singular (a multiplier at +1: fold or branch point)", hist, it)
+        dx = newton_step(m.monodromy - np.eye(prob.n), -r)
         lam, accepted = 1.0, False
         while lam >= min_damping:
             try:

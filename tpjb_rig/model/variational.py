@@ -67,7 +67,7 @@ class MapResult:
 
 
 def period_map(prob: PeriodicProblem, x0, n_periods: int = 1, steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
-               sensitivities: bool = True, newton_tol: float = 1e-4, max_newton: int = 12) -> MapResult:
+               sensitivities: bool = True, newton_tol: float = 1e-4, max_newton: int = 30) -> MapResult:
     """Integrate n_periods forcing periods from x0 at t0 (BDF2, steps_per_period fixed steps each)."""
     x0 = np.ascontiguousarray(x0, dtype=np.float64)
     if x0.shape != (prob.n,):
@@ -94,6 +94,17 @@ def period_map(prob: PeriodicProblem, x0, n_periods: int = 1, steps_per_period: 
         rpm = prob.parameters.get("speed_rpm", float("nan"))
         raise IntegrationDiverged(f"period map: {reason}", prob.t0, rpm, x0)
     return MapResult(x_end=Y[-1].copy(), trajectory=Y, monodromy=S if sensitivities else None, counters=counters)
+
+
+def integrate_periods(prob: PeriodicProblem, x0, n_periods: int, rtol: float = 1e-6, max_step: float | None = None):
+    """x(t0 + n_periods T) by the adaptive numba NDF integrator (stiff.FastIntegrator): a robust warm-up towards
+    the attractor before shooting (error-controlled steps through contact and large transients)."""
+    from .stiff import FastIntegrator
+    integ = FastIntegrator(prob.rhs, prob.p.copy(), prob.t0, np.asarray(x0, float), rtol, prob.atol,
+                           max_step=max_step or prob.period / 50.0, check=prob.check,
+                           check_reason=prob.describe_check, jac=prob.jac, t_bound=math.inf)
+    ys, _ = integ.advance_to([prob.t0 + n_periods * prob.period])
+    return ys[0]
 
 
 # ------------------------------------------------------------------------------------------ the rotor

@@ -112,7 +112,6 @@ def period_map(rhs, jac, check, use_fd, p, t0, h, n_steps, y0, want_s, atol, new
                 else:
                     y[i] = 2.0 * Y[k, i] - Y[k - 1, i]
         converged = False
-        refreshed = False
         it = 0
         while it < max_newton:
             rhs(t1, y, p, f)
@@ -133,7 +132,7 @@ def period_map(rhs, jac, check, use_fd, p, t0, h, n_steps, y0, want_s, atol, new
             if err < newton_tol:
                 converged = True
                 break
-            if it == 4 and not refreshed:     # slow: the Jacobian is stale (contact onset, large step)
+            if it % 6 == 4:                   # slow: the Jacobian is stale (contact onset, large step)
                 rhs(t1, y, p, f)
                 cnt[C_RHS] += 1
                 _jacobian(rhs, jac, use_fd, t1, y, p, f, J, atol, tmp_y, tmp_f)
@@ -141,7 +140,6 @@ def period_map(rhs, jac, check, use_fd, p, t0, h, n_steps, y0, want_s, atol, new
                 if _iteration_matrix(J, c_fac, A, piv) != 0:
                     return SINGULAR
                 cnt[C_LU] += 1
-                refreshed = True
         if not converged:
             return NEWTON_FAILED
         code = check(t1, y, p)
