@@ -349,11 +349,10 @@ def bifurcation_diagram(data: dict, out, channel: int = 0, scale: float = 1e6, y
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(9, 5))
+    fig, (ax, axm) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     if background is not None and len(background[0]):
         ax.plot(background[0], np.asarray(background[1]) * scale, ".", color="0.7", ms=2, label="sweep (Poincare)")
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    marks = {"fold": "s", "branch_point": "D", "period_doubling": "o", "neimark_sacker": "^"}
     for i, b in enumerate(data["branches"]):
         col = colors[i % len(colors)]
         lam = np.array([p["parameter"] for p in b["points"]])
@@ -367,12 +366,14 @@ def bifurcation_diagram(data: dict, out, channel: int = 0, scale: float = 1e6, y
                 y = np.where((st == flag) | edge, sec[:, k], np.nan)
                 ax.plot(lam, y, ls_, color=col, lw=1.4,
                         label=(f"P{b['period']} {'stable' if flag else 'unstable'}" if k == 0 else None))
+        axm.plot(lam, [p["max_modulus"] for p in b["points"]], "-", color=col, lw=1.0)
         for f in b["bifurcations"]:
-            ax.plot([f["parameter"]], [np.nan], marks.get(f["kind"], "x"))
             ax.axvline(f["parameter"], color=col, lw=0.6, ls=":")
             ax.annotate(f["kind"].replace("_", " "), (f["parameter"], ax.get_ylim()[1]), rotation=90, fontsize=7,
                         va="top")
-    ax.set_xlabel(xlabel or data["branches"][0]["parameter_name"])
+    axm.axhline(1.0, color="k", lw=0.6)
+    axm.set_ylabel("max |Floquet multiplier|")
+    axm.set_xlabel(xlabel or data["branches"][0]["parameter_name"])
     ax.set_ylabel(ylabel)
     ax.legend(loc="best", fontsize=8)
     out = Path(out)
