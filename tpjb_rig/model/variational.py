@@ -84,9 +84,10 @@ def period_map(prob: PeriodicProblem, x0, n_periods: int = 1, steps_per_period: 
     st = vnb.period_map(prob._rhs_arg, prob._jac_arg, prob._check_arg, prob.jac is None, prob.p, float(prob.t0), h,
                         n_steps, x0, bool(sensitivities), prob.atol, float(newton_tol), int(max_newton), Y, S, cnt)
     counters = dict(rhs=int(cnt[vnb.C_RHS]), jac=int(cnt[vnb.C_JAC]), lu=int(cnt[vnb.C_LU]),
-                    newton=int(cnt[vnb.C_NEWTON]), steps=n_steps)
+                    newton=int(cnt[vnb.C_NEWTON]), steps=n_steps,
+                    substepped=int(cnt[vnb.C_SUBSTEPPED]))
     if st != vnb.OK:
-        reason = {vnb.NEWTON_FAILED: "implicit BDF2 step did not converge (refresh of the Jacobian did not help)",
+        reason = {vnb.NEWTON_FAILED: "implicit step did not converge (BDF2 with Jacobian refreshes, then implicit-Euler substeps)",
                   vnb.NON_FINITE: "rhs not finite", vnb.SINGULAR: "singular iteration matrix"}.get(st)
         if st == vnb.CHECK_FAILED:
             code = int(cnt[vnb.C_CHECK])
