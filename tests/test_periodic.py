@@ -110,7 +110,8 @@ def test_floquet_names_the_way_stability_is_lost():
     assert floquet(np.diag([-1.2, 0.5])).kind == "period_doubling"
     f = floquet(rot(1.1, 1.0))
     assert f.kind == "neimark_sacker" and not f.stable and f.n_unstable == 2
-    assert floquet(np.diag([0.9, -0.3])).stable
+    assert floquet(np.diag([0.9, -0.3])).stable and floquet(np.diag([0.9, -0.3])).n_neutral == 0
+    assert floquet(np.diag([1.0, 0.5])).n_neutral == 1
 
 
 def test_shooting_that_does_not_converge_raises_with_the_residual_history():

@@ -16,7 +16,8 @@ import numpy as np
 from ..errors import IntegrationDiverged, ShootingNotConverged
 from ..model.variational import DEFAULT_STEPS_PER_PERIOD, PeriodicProblem, integrate_periods, period_map
 
-UNIT_TOL = 1e-6          # |mu| within 1 +- UNIT_TOL counts as on the unit circle (neutral)
+UNIT_TOL = 1e-6          # |mu| < 1 + UNIT_TOL: not growing (stable)
+NEUTRAL_TOL = 1e-4       # ||mu| - 1| < NEUTRAL_TOL: neutral (e.g. a pad with a fully cavitated film: no restoring moment)
 REAL_TOL = 1e-7          # |Im mu| below this (relative to |mu|): a real multiplier
 
 
@@ -31,11 +32,12 @@ class Floquet:
     kind: str                         # type of the critical multiplier: 'fold' (+1 side), 'period_doubling'
                                       # (-1 side), 'neimark_sacker' (complex pair)
     n_unstable: int
+    n_neutral: int = 0                # multipliers within NEUTRAL_TOL of the unit circle: stability only marginal
 
     def as_dict(self) -> dict:
         return {"floquet_multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
                 "floquet_max_modulus": self.max_modulus, "stable": self.stable, "critical_multiplier_type": self.kind,
-                "n_unstable_multipliers": self.n_unstable}
+                "n_unstable_multipliers": self.n_unstable, "n_neutral_multipliers": self.n_neutral}
 
 
 def multiplier_kind(mu: complex) -> str:
@@ -52,7 +54,8 @@ def floquet(M: np.ndarray, unit_tol: float = UNIT_TOL) -> Floquet:
     mod = np.abs(mu)
     crit = complex(mu[0])
     return Floquet(multipliers=mu, stable=bool(mod[0] < 1.0 + unit_tol), max_modulus=float(mod[0]), critical=crit,
-                   kind=multiplier_kind(crit), n_unstable=int(np.sum(mod > 1.0 + unit_tol)))
+                   kind=multiplier_kind(crit), n_unstable=int(np.sum(mod > 1.0 + unit_tol)),
+                   n_neutral=int(np.sum(np.abs(mod - 1.0) < NEUTRAL_TOL)))
 
 
 def test_functions(mu: np.ndarray) -> dict:
