@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import IntegrationDiverged, ShootingNotConverged
 from ..model.variational import DEFAULT_STEPS_PER_PERIOD, period_map
-from .periodic import floquet, newton_step, shoot, test_functions, weighted_norm
+from .periodic import NEUTRAL_TOL, floquet, newton_step, shoot, test_functions, weighted_norm
 
 
 @dataclass
@@ -342,9 +342,16 @@ def load_branches(path) -> dict:
     return json.loads(Path(path).read_text())
 
 
+def _touches(cat, flag):
+    """Points next to a point of this category (so segments of different styles join)."""
+    m = cat == flag
+    return np.r_[m[1:], False] | np.r_[False, m[:-1]]
+
+
 def bifurcation_diagram(data: dict, out, channel: int = 0, scale: float = 1e6, ylabel: str = "journal L X (um)",
                         xlabel: str | None = None, background=None) -> Path:
-    """Section values of every branch against the parameter: stable solid, unstable dashed; bifurcations marked.
+    """Section values of every branch against the parameter: stable solid, neutral dotted, unstable dashed; the
+    largest multiplier modulus below; bifurcations marked.
     background: optional (lam array, value array) of brute-force Poincare points drawn underneath."""
     import matplotlib
     matplotlib.use("Agg")
@@ -356,16 +363,16 @@ def bifurcation_diagram(data: dict, out, channel: int = 0, scale: float = 1e6, y
     for i, b in enumerate(data["branches"]):
         col = colors[i % len(colors)]
         lam = np.array([p["parameter"] for p in b["points"]])
-        st = np.array([p["stable"] for p in b["points"]])
+        mx = np.array([p["max_modulus"] for p in b["points"]])
+        # stable (solid), neutral |mu| = 1 within NEUTRAL_TOL (dotted: e.g. a free, fully cavitated pad), unstable (dashed)
+        cat = np.where(np.abs(mx - 1.0) < NEUTRAL_TOL, 1, np.where([p["stable"] for p in b["points"]], 0, 2))
         sec = np.array([np.asarray(p["poincare"])[:, channel] for p in b["points"]]) * scale   # (points, n)
         for k in range(sec.shape[1]):
-            for flag, ls_ in ((True, "-"), (False, "--")):
-                y = np.where(st == flag, sec[:, k], np.nan)
-                # join the segments at stability changes
-                edge = np.r_[False, st[1:] != st[:-1]] | np.r_[st[:-1] != st[1:], False]
-                y = np.where((st == flag) | edge, sec[:, k], np.nan)
-                ax.plot(lam, y, ls_, color=col, lw=1.4,
-                        label=(f"P{b['period']} {'stable' if flag else 'unstable'}" if k == 0 else None))
+            for flag, ls_, word in ((0, "-", "stable"), (1, ":", "neutral"), (2, "--", "unstable")):
+                y = np.where((cat == flag) | _touches(cat, flag), sec[:, k], np.nan)
+                if np.all(np.isnan(y)):
+                    continue
+                ax.plot(lam, y, ls_, color=col, lw=1.4, label=(f"P{b['period']} {word}" if k == 0 else None))
         axm.plot(lam, [p["max_modulus"] for p in b["points"]], "-", color=col, lw=1.0)
         for f in b["bifurcations"]:
             ax.axvline(f["parameter"], color=col, lw=0.6, ls=":")
