@@ -38,3 +38,14 @@ class RecordingError(TpjbRigError, ValueError):
 
 class ViewerError(TpjbRigError, RuntimeError):
     """A rerun viewer or server could not be started or reached."""
+
+
+class ShootingNotConverged(TpjbRigError, RuntimeError):
+    """Newton shooting for a periodic orbit did not converge; residual_history holds the weighted residual
+    max_i |x_i(nT) - x_i(0)| / atol_i of every Newton iterate (NaN: a rejected last step)."""
+
+    def __init__(self, reason: str, residual_history, iterations: int):
+        self.reason, self.residual_history, self.iterations = reason, list(residual_history), int(iterations)
+        hist = ", ".join(f"{r:.3g}" for r in self.residual_history)
+        super().__init__(f"shooting did not converge after {iterations} Newton steps: {reason}; "
+                         f"residual history [{hist}]")

@@ -147,7 +147,9 @@ def _pad_coefficients(system, eq, omega):
     out_K, out_C = [], []
     for b in range(2):
         beq = SimpleNamespace(X=float(eq.journal[b, 0]), Y=float(eq.journal[b, 1]), delta=np.asarray(eq.delta[b]))
-        Kp, Cp = system.bearing.pad_coefficients(beq, omega, eq.mu)
+        brg = system.bearings[b] if hasattr(system, "bearings") else system.bearing
+        mu = eq.mus[b] if hasattr(eq, "mus") else eq.mu
+        Kp, Cp = brg.pad_coefficients(beq, omega, mu)
         out_K.append(Kp)
         out_C.append(Cp)
     return out_K, out_C
