@@ -88,3 +88,18 @@ simulation:
   sample_rate: 10000.0       # Hz
   transient_revolutions: 200
   sampled_revolutions: 100
+
+monitoring:                  # zone evaluation and alarms (analysis/zones.py; provenance in docs/ASSUMPTIONS.md)
+  shaft_criterion: iso7919-3 # A/B, B/C, C/D = 4800, 9000, 13200 / sqrt(n) um pk-pk [cited] | user: shaft_zones_um
+  rated_speed_rpm: null      # n of the formula; null: the running speed (clamped to the 1000-30000 rpm scope)
+  shaft_zones_um: [80.0, 150.0, 220.0]   # um pk-pk, used when shaft_criterion is user
+  housing_criterion: iso20816-3          # housing velocity table (mm/s rms) | user: housing_zones_mm_s
+  housing_class: group2_rigid            # group1|group2 _ rigid|flexible (ISO 10816-3 Tables A.1/A.2)
+  housing_zones_mm_s: [1.4, 2.8, 4.5]    # mm/s rms, used when housing_criterion is user
+  alert_um: null             # um pk-pk; null: the B/C boundary. ASSUMPTION (docs/ASSUMPTIONS.md)
+  danger_um: null            # um pk-pk; null: the C/D boundary
+  alert_delay_s: 1.0         # s above the setpoint before the alarm is raised
+  danger_delay_s: 1.0
+  hysteresis: 0.05           # an alarm clears below (1 - hysteresis) x setpoint
+  voting: 1oo2               # X/Y of a plane: 1oo2 either probe, 2oo2 both
+  window_s: 0.2              # s of samples per direct pk-pk level

@@ -164,6 +164,26 @@ class SimulationConfig:
 
 
 @dataclass(frozen=True, kw_only=True)
+class MonitoringConfig:
+    """Zone criteria and alarm setpoints of the CM evaluator (analysis/zones.py, docs/ASSUMPTIONS.md)."""
+    shaft_criterion: str = _f("iso7919-3", choices=("iso7919-3", "user"),
+                              doc="shaft-relative pk-pk zones: ISO 7919-3 4800/9000/13200 / sqrt(n) um, or shaft_zones_um")
+    rated_speed_rpm: float | None = _f(None, lo=1.0, hi=100000.0, doc="n of the formula; null: the running speed")
+    shaft_zones_um: tuple = _f((80.0, 150.0, 220.0), doc="um pk-pk A/B, B/C, C/D (shaft_criterion user)")
+    housing_criterion: str = _f("iso20816-3", choices=("iso20816-3", "user"))
+    housing_class: str = _f("group2_rigid", choices=("group1_rigid", "group1_flexible", "group2_rigid",
+                                                      "group2_flexible"))
+    housing_zones_mm_s: tuple = _f((1.4, 2.8, 4.5), doc="mm/s rms A/B, B/C, C/D (housing_criterion user)")
+    alert_um: float | None = _f(None, lo=0.0, hi=1e5, lo_open=True, doc="um pk-pk; null: the B/C boundary")
+    danger_um: float | None = _f(None, lo=0.0, hi=1e5, lo_open=True, doc="um pk-pk; null: the C/D boundary")
+    alert_delay_s: float = _f(1.0, lo=0.0, hi=3600.0)
+    danger_delay_s: float = _f(1.0, lo=0.0, hi=3600.0)
+    hysteresis: float = _f(0.05, lo=0.0, hi=0.5, hi_open=True, doc="an alarm clears below (1 - h) x setpoint")
+    voting: str = _f("1oo2", choices=("1oo2", "2oo2"), doc="X/Y probes of a plane: either or both in alarm")
+    window_s: float = _f(0.2, lo=1e-3, hi=60.0, doc="s of samples in each direct pk-pk level")
+
+
+@dataclass(frozen=True, kw_only=True)
 class Config:
     rotor: RotorConfig | None = _f(None)
     bearing: BearingConfig | None = _f(None)
@@ -172,6 +192,7 @@ class Config:
     thd: ThdConfig = _f({})
     numerics: NumericsConfig = _f({})
     simulation: SimulationConfig = _f({})
+    monitoring: MonitoringConfig = _f({})
     gravity: float = _f(9.81, lo=0.0, hi=100.0)
     source: str = _f("", doc="path the config was read from")
 
@@ -195,7 +216,7 @@ class Config:
 
 
 # ------------------------------------------------------------------------------------- loading
-_SECTIONS_FROM_PAPER = ("surface", "lubricant", "thd", "numerics", "simulation", "gravity")
+_SECTIONS_FROM_PAPER = ("surface", "lubricant", "thd", "numerics", "simulation", "monitoring", "gravity")
 
 
 def load_config(path: str | Path | None = None, overrides: dict | list[str] | None = None) -> Config:
@@ -388,6 +409,13 @@ def _cross_checks(cfg: Config) -> None:
             if len(lead) > 1 and start + b.pad_arc_deg > nxt + 1e-9:
                 raise ConfigError("bearing.pivot_angles_deg", list(b.pivot_angles_deg),
                                   f"pads of {b.pad_arc_deg:g} deg overlap: leading edges {lead}")
+    mon = cfg.monitoring
+    for key in ("shaft_zones_um", "housing_zones_mm_s"):
+        z = getattr(mon, key)
+        if len(z) != 3 or not 0.0 < z[0] < z[1] < z[2]:
+            raise ConfigError(f"monitoring.{key}", list(z), "three increasing positive boundaries A/B, B/C, C/D")
+    if mon.alert_um is not None and mon.danger_um is not None and not mon.alert_um < mon.danger_um:
+        raise ConfigError("monitoring.alert_um", mon.alert_um, f"below monitoring.danger_um = {mon.danger_um:g}")
     r = cfg.rotor
     if r is not None and r.shaft.n_elements % 2:
         raise ConfigError("rotor.shaft.n_elements", r.shaft.n_elements, "an even number (a node at midspan)")
