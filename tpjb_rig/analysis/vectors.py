@@ -12,10 +12,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.ndimage import median_filter
 
 from .spectra import amplitude_spectrum, nx_vectors, shaft_angle_from_marks
 
 ROTATIONS = ("ccw", "cw")
+STEADY_RPM_PER_S = 5.0   # a Bode point whose speed changes slower than this is "steady" (neither run-up nor coast-down)
 
 
 # ------------------------------------------------------------------------------------------- shaft angle
@@ -157,7 +159,7 @@ class Bode:
     t: np.ndarray
     speed_rpm: np.ndarray
     phasor: np.ndarray          # complex pk-pk, metres
-    direction: np.ndarray       # +1 run-up, -1 coast-down, 0 steady (speed change under 0.5 % per point)
+    direction: np.ndarray       # +1 run-up, -1 coast-down, 0 steady (|d speed / dt| < STEADY_RPM_PER_S)
 
     @property
     def amplitude_pp(self) -> np.ndarray:
@@ -179,8 +181,10 @@ class Bode:
 def bode(track: VectorTrack, order: float = 1.0) -> Bode:
     """The Bode/polar data of one order of a track (slow-roll compensate the track first if wanted)."""
     k = track.order_index(order)
-    ds = np.gradient(track.speed_rpm) if len(track) > 1 else np.zeros(len(track))
-    direction = np.where(np.abs(ds) < 0.005 * np.maximum(track.speed_rpm, 1.0), 0, np.sign(ds)).astype(int)
+    rate = np.gradient(track.speed_rpm, track.t) if len(track) > 2 else np.zeros(len(track))
+    if len(rate) > 11:
+        rate = median_filter(rate, size=11, mode="nearest")
+    direction = np.where(np.abs(rate) < STEADY_RPM_PER_S, 0, np.sign(rate)).astype(int)
     return Bode(float(order), track.t.copy(), track.speed_rpm.copy(), track.phasor[:, k].copy(), direction)
 
 
@@ -277,9 +281,10 @@ def direct_orbit(t, x, y, t_marks, revolution, t_end: float | None = None, revs:
 # ----------------------------------------------------------------------------------- spectra and cascade
 def orders_axis(f_hz: np.ndarray, speed_rpm: float) -> np.ndarray:
     """Frequencies as orders of running speed (f / (n / 60))."""
-    if not speed_rpm > 0:
+    speed = np.asarray(speed_rpm, dtype=float)
+    if not np.all(speed > 0):
         raise ValueError(f"speed_rpm = {speed_rpm}: must be > 0 for an order axis")
-    return np.asarray(f_hz, dtype=float) * 60.0 / speed_rpm
+    return np.asarray(f_hz, dtype=float) * 60.0 / speed
 
 
 @dataclass
