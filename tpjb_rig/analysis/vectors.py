@@ -171,11 +171,12 @@ class Bode:
 
     @property
     def phase_lag_unwrapped_deg(self) -> np.ndarray:
-        """Lag continued through 360 in time order (a resonance adds about 180 deg), starting in [0, 360)."""
+        """Lag continued through 360 in time order (a resonance adds about 180 deg), shifted by whole turns so the
+        point of largest amplitude reads in [0, 360) (the tiny, noisy vectors at slow roll do not set the offset)."""
         if not len(self.phasor):
             return np.zeros(0)
         lag = -np.degrees(np.unwrap(np.angle(self.phasor)))
-        return lag - 360.0 * np.floor(lag[0] / 360.0)
+        return lag - 360.0 * np.floor(lag[int(np.argmax(np.abs(self.phasor)))] / 360.0)
 
 
 def bode(track: VectorTrack, order: float = 1.0) -> Bode:
@@ -292,7 +293,7 @@ class Cascade:
     """Spectra stacked against time and speed (cascade vs speed, waterfall vs time)."""
 
     t: np.ndarray          # (r,) s, window centres
-    speed_rpm: np.ndarray  # (r,) mean speed of each window (keyphasor marks)
+    speed_rpm: np.ndarray  # (r,) speed at each window centre (keyphasor mark intervals)
     f: np.ndarray          # (b,) Hz
     amplitude: np.ndarray  # (r, b) 0-pk, metres
 
@@ -309,7 +310,7 @@ def cascade(t, x, sample_rate: float, t_marks, n_fft: int = 1024, hop: int | Non
     starts = list(range(0, len(x) - n_fft + 1, hop))
     if len(starts) > max_rows:
         starts = [starts[i] for i in np.linspace(0, len(starts) - 1, max_rows).round().astype(int)]
-    rows, tc, sp = [], [], []
+    rows, tc = [], []
     f = None
     for s in starts:
         f, a = amplitude_spectrum(x[s:s + n_fft], sample_rate, None, 0.0, "hann")
@@ -317,6 +318,9 @@ def cascade(t, x, sample_rate: float, t_marks, n_fft: int = 1024, hop: int | Non
         rows.append(a)
         t0, t1 = t[s], t[s + n_fft - 1]
         tc.append(0.5 * (t0 + t1))
-        inside = tm[(tm >= t0) & (tm <= t1)]
-        sp.append(60.0 * (len(inside) - 1) / (inside[-1] - inside[0]) if len(inside) >= 2 else np.nan)
-    return Cascade(np.array(tc), np.array(sp), f, np.array(rows))
+    tc = np.array(tc)
+    if len(tm) >= 2:  # speed from the mark intervals, at the window centre
+        sp = np.interp(tc, 0.5 * (tm[1:] + tm[:-1]), 60.0 / np.diff(tm))
+    else:
+        sp = np.full(len(tc), np.nan)
+    return Cascade(tc, sp, f, np.array(rows))

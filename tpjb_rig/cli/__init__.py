@@ -11,10 +11,10 @@ import argparse
 import sys
 
 from ..errors import TpjbRigError
-from . import live, physics, rig, score, studies, view
+from . import live, physics, report, rig, score, studies, view
 from .common import DEFAULT_CONFIG  # noqa: F401 (documented default)
 
-FAMILIES = (physics, rig, view, score, studies, live)
+FAMILIES = (physics, rig, view, score, report, studies, live)
 
 
 def build_parser() -> argparse.ArgumentParser:
