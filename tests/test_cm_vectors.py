@@ -136,3 +136,15 @@ def test_cascade_rows_peak_at_the_running_speed_in_hz_and_at_order_one(runup):
     assert order_of_peak == pytest.approx(np.ones(len(order_of_peak)), abs=0.05)
     with pytest.raises(ValueError):
         v.orders_axis(c.f, 0.0)
+
+
+def test_a_coast_down_is_marked_as_such_and_shows_the_same_resonance():
+    t, x, y, tm, rev, _ = jc.run_up(3600.0, 1200.0, -60.0, 1000.0, runout=False, dc=False, hold_s=2.0)
+    b = v.bode(v.track_vectors(t, x, tm, rev, orders=(1.0,)))
+    ramp = b.t < 38.0
+    assert set(b.direction[ramp & (b.t > 1.0)]) == {-1} and set(b.direction[b.t > 41.0]) == {0}
+    amp, lag = jc.analytic_1x(b.speed_rpm)
+    settled = b.t > 1.0  # the integration starts at rest at 3600 rpm: a free vibration decays first
+    assert np.max(np.abs(b.amplitude_pp - amp)[settled]) < 0.04 * amp.max()
+    assert np.max(np.abs(_lag_diff(b.phase_lag_deg, lag))[settled]) < 4.0
+    assert v.resonance(b).peak_speed_rpm == pytest.approx(60.0 * jc.F_N, rel=0.01)

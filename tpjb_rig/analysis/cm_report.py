@@ -184,13 +184,25 @@ def _varies(speed) -> bool:
     return bool(len(speed)) and (np.nanmax(speed) - np.nanmin(speed)) > 0.1 * max(np.nanmax(speed), 1.0)
 
 
+DIRECTIONS = {1: ("run-up", {"x": "tab:blue", "y": "tab:cyan"}), -1: ("coast-down", {"x": "tab:red", "y": "tab:pink"}),
+              0: ("steady", {"x": "tab:green", "y": "tab:olive"})}
+
+
 def fig_bode(rep, plt):
     fig, ax = plt.subplots(2, len(rep.channels), figsize=(4.2 * len(rep.channels), 6), sharex="col", squeeze=False)
     for j, ch in enumerate(rep.channels):
         for axis, style in zip(AXES, ("-", "--")):
             b = V.bode(rep.probes[(ch, axis)].track)
-            ax[0, j].plot(b.speed_rpm, b.phase_lag_unwrapped_deg, style, label=f"{axis.upper()} probe")
-            ax[1, j].plot(b.speed_rpm, b.amplitude_pp * UM, style, label=f"{axis.upper()} probe")
+            lag, amp = b.phase_lag_unwrapped_deg, b.amplitude_pp * UM
+            for d, (name, colour) in DIRECTIONS.items():
+                on = b.direction == d
+                if not on.any():
+                    continue
+                kw = dict(color=colour[axis], label=f"{axis.upper()} {name}")
+                if d == 0:  # steady points share one speed: markers, not a line
+                    kw.update(marker="o" if axis == "x" else "s", ms=3, mfc="none")
+                ax[0, j].plot(b.speed_rpm, np.where(on, lag, np.nan), style if d else "", **kw)
+                ax[1, j].plot(b.speed_rpm, np.where(on, amp, np.nan), style if d else "", **kw)
         ax[0, j].set_title(f"{ch}: 1X Bode" + (" (slow-roll compensated)" if rep.slow_roll_rpm is not None else ""))
         ax[0, j].invert_yaxis()
         ax[0, j].set_ylabel("phase lag, deg (lag increases downward)")
