@@ -121,3 +121,14 @@ def test_monitoring_section_is_validated_and_selects_the_criterion():
                      (["monitoring.voting=3oo2"], "voting")):
         with pytest.raises(ConfigError, match=key):
             load_config(None, bad)
+
+
+@pytest.mark.ros
+def test_the_evaluator_status_becomes_a_diagnostics_message():
+    from tpjb_rig.record.messages import diagnostics_fields, diagnostics_msg
+    ev = z.ZoneEvaluator(MonitoringConfig(alert_delay_s=0.2), channels=("journal_l", "journal_r"))
+    hist = run(ev, (160e-6, 60e-6, 1.0))
+    level, message, values = z.diagnostic_status(hist[-1])
+    out = diagnostics_fields(diagnostics_msg(hist[-1][0].t, "zones", level, message, values))[0]
+    assert out["level"] == z.LEVEL_WARN and out["name"] == "zones" and out["values"]["journal_r.alert"] == "true"
+    assert float(out["values"]["journal_l.direct_pp_um"]) == pytest.approx(160.0, rel=0.01)
