@@ -74,7 +74,8 @@ def test_report_summary_finds_the_resonance_and_holds_the_alarm_for_its_delay(ru
     # the disk passes through zone C (above the B/C alert setpoint) for less than the 1 s delay: no alarm
     disk = next(ln for ln in lines if ln.strip().startswith("disk X"))
     assert "zone A (worst C)" in disk and "alarms: none" in disk
-    assert main(["report", str(run_up_mcap), "--out", str(tmp_path / "d"), "--set", "monitoring.alert_delay_s=0.1"]) == 0
+    assert main(["report", str(run_up_mcap), "--out", str(tmp_path / "d"),
+                 "--set", "monitoring.alert_delay_s=0.1"]) == 0
     disk = next(ln for ln in _lines(capsys) if ln.strip().startswith("disk X"))
     assert "alert raised" in disk and "alert cleared" in disk
 

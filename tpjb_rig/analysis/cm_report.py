@@ -160,13 +160,16 @@ def summary_rows(rep: Report) -> list[dict]:
             pa = rep.probes[(ch, axis)]
             b = V.bode(pa.track)
             r = V.resonance(b)
+            sr = "-"
+            if pa.slow_roll is not None:
+                v1 = pa.slow_roll[0]
+                sr = f"{abs(v1) * UM:.2f} um pp / {np.mod(-np.degrees(np.angle(v1)), 360):.0f} deg"
             rows.append({"probe": f"{ch} {axis.upper()}", "speed_min_rpm": float(b.speed_rpm.min()),
                          "speed_max_rpm": float(b.speed_rpm.max()),
                          "direct_max_um": float(pa.track.direct_pp.max() * UM),
                          "one_x_max_um": r.peak_amplitude_pp * UM, "one_x_peak_rpm": r.peak_speed_rpm,
                          "one_x_peak_lag_deg": r.peak_phase_lag_deg,
-                         "slow_roll": ("-" if pa.slow_roll is None else
-                                       f"{abs(pa.slow_roll[0]) * UM:.2f} um pp / {np.mod(-np.degrees(np.angle(pa.slow_roll[0])), 360):.0f} deg"),
+                         "slow_roll": sr,
                          "zone_worst": worst, "zone_final": final, "alarms": "; ".join(raised) or "none"})
     return rows
 
