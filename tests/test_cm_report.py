@@ -147,7 +147,7 @@ def test_an_existing_report_is_replaced_and_a_foreign_directory_is_refused(run_u
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "r"]  # no temp dir left behind
 
 
-@pytest.mark.parametrize("kind", ["missing", "empty", "not_mcap", "truncated"])
+@pytest.mark.parametrize("kind", ["missing", "empty", "not_mcap", "truncated", "no_probes"])
 def test_bad_input_is_one_line_naming_the_file_and_writes_nothing(kind, run_up_mcap, tmp_path, capsys):
     path = tmp_path / f"{kind}.mcap"
     if kind == "empty":
@@ -156,6 +156,10 @@ def test_bad_input_is_one_line_naming_the_file_and_writes_nothing(kind, run_up_m
         path.write_text("hello")
     elif kind == "truncated":
         path.write_bytes(run_up_mcap.read_bytes()[:5000])
+    elif kind == "no_probes":
+        from mcap_ros2.writer import Writer
+        with open(path, "wb") as f:
+            Writer(f).finish()
     out = tmp_path / "out"
     assert main(["report", str(path), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
