@@ -88,3 +88,83 @@ simulation:
   sample_rate: 10000.0       # Hz
   transient_revolutions: 200
   sampled_revolutions: 100
+
+# Measured signals (tpjb_rig/sensors; docs/INTERFACES.md "Sensor model", docs/ASSUMPTIONS.md "Sensors").
+# ASSUMPTION: the values below are typical of an API 670 probe chain, not given by the paper.
+# Angles from +X in the rotation direction (the model's theta), seen from the drive end (bearing L);
+# shaft body angles are measured from the shaft's keyphasor reference line in the same sense.
+sensors:
+  seed: 20180101             # every sensor random draw (noise, calibration errors, jitter) derives from it
+  probe:                     # the eddy-current probe chain, alike for every probe (errors drawn per probe)
+    sensitivity: 7870.0      # V/m = 7.87 V/mm = 200 mV/mil (scale factor)
+    gap_voltage: -10.0       # V with the journal at the bearing centre (mid-range gap, about 1.27 mm)
+    linear_min_v: -18.0      # V, linear range of an 8 mm probe: -18 V (far) ...
+    linear_max_v: -2.0       # V ... -2 V (near)
+    rail_min_v: -24.0        # V, output limits (supply rail) ...
+    rail_max_v: -1.0         # V ... beyond which the chain cannot swing
+    clipping: soft           # soft: tanh knee from the linear-range end to the rail | hard: linear to the rail, clipped
+    gain_error_std: 0.025    # relative scale-factor error per probe (+-5 % = 2 sigma)
+    offset_error_std: 0.05   # V, gap-voltage (offset) error per probe
+    white_noise_density: 2.0e-9   # m/sqrt(Hz) one-sided (0.14 um rms over 5 kHz)
+    pink_noise_density: 1.0e-8    # m/sqrt(Hz) at 1 Hz, PSD ~ 1/f (-10 dB/decade)
+    pink_f_min: 0.01         # Hz, the 1/f noise flattens below
+    adc_bits: 16
+    adc_min_v: -24.0         # V, ADC full scale -24 ... 0 V: step 24 V / 2^16 = 0.37 mV = 0.047 um
+    adc_max_v: 0.0
+  journal_l:                 # X/Y pair at the drive-end journal (API 670: 45 deg right / left of top dead centre)
+    angle_x_deg: 45.0
+    angle_y_deg: 135.0
+    runout:                  # once-per-revolution track runout (mechanical + electrical), zero-to-peak
+      amplitudes: [3.0e-6, 1.0e-6]   # m, orders 1, 2
+      phases_deg: [30.0, 200.0]
+      glitch_angle_deg: 250.0        # a scratch on the probe track
+      glitch_width_deg: 4.0
+      glitch_depth: 4.0e-6           # m
+  journal_r:
+    angle_x_deg: 45.0
+    angle_y_deg: 135.0
+    runout:
+      amplitudes: [2.0e-6, 1.5e-6, 0.5e-6]
+      phases_deg: [300.0, 80.0, 140.0]
+      glitch_angle_deg: 0.0
+      glitch_width_deg: 0.0
+      glitch_depth: 0.0
+  disk:
+    angle_x_deg: 45.0
+    angle_y_deg: 135.0
+    runout:
+      amplitudes: [5.0e-6]
+      phases_deg: [120.0]
+      glitch_angle_deg: 0.0
+      glitch_width_deg: 0.0
+      glitch_depth: 0.0
+  keyphasor:                 # a probe over a notch: one pulse per turn
+    plane: journal_l         # the shaft motion this probe also sees
+    angle_deg: 90.0          # probe at top dead centre
+    mark_angle_deg: 0.0      # notch leading edge passes the probe at shaft angle 0 (the model's keyphasor angle)
+    notch_width_deg: 10.0
+    edge_width_deg: 3.0      # edge blur by the probe's spot (raised cosine)
+    notch_depth: 1.0e-3      # m: the voltage drops by 7.87 V in the notch
+    threshold_v: -14.0       # V, mark on the falling crossing (about half the notch depth)
+    hysteresis_v: 1.0        # V, re-armed above -13 V
+    white_noise_density: 2.0e-9   # m/sqrt(Hz)
+    timing_jitter: 2.0e-6    # s rms trigger jitter
+  velocity:                  # casing velocity transducers on each bearing housing, X and Y
+    white_noise_density: 2.0e-7   # (m/s)/sqrt(Hz): 0.014 mm/s rms over 5 kHz
+    gain_error_std: 0.02
+
+housing:                     # ASSUMPTION: bearing pedestal as a mass-spring-damper per direction, driven by the
+  L:                         # reaction of the bearing force (one-way: its motion does not act back on the rotor)
+    mass: 300.0              # kg
+    stiffness_x: 1.0e9       # N/m  (f_n = 291 Hz)
+    stiffness_y: 2.0e9       # N/m  (f_n = 411 Hz; static sag 3.3 um under the 6557 N bearing load)
+    damping_ratio: 0.05
+    damping_x: null          # N s/m, set to override damping_ratio
+    damping_y: null
+  R:
+    mass: 300.0
+    stiffness_x: 1.0e9
+    stiffness_y: 2.0e9
+    damping_ratio: 0.05
+    damping_x: null
+    damping_y: null

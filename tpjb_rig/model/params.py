@@ -163,6 +163,91 @@ class SimulationConfig:
     sampled_revolutions: int = _f(100, lo=1, hi=10**7)
 
 
+# -------------------------------------------------------------------------------------- sensors
+# Measured signals (tpjb_rig/sensors, docs/INTERFACES.md "Sensor model"). Angles from +X in the rotation
+# direction (the model's theta); body angles of the shaft from its keyphasor reference line, same sense.
+@dataclass(frozen=True, kw_only=True)
+class ProbeChainConfig:
+    sensitivity: float = _f(7870.0, lo=0.0, hi=1e6, lo_open=True, doc="V/m, 7.87 V/mm = 200 mV/mil")
+    gap_voltage: float = _f(-10.0, lo=-30.0, hi=0.0, doc="V at the reference gap (journal at the bearing centre)")
+    linear_min_v: float = _f(-18.0, lo=-30.0, hi=0.0, doc="V, most negative end of the linear range (far)")
+    linear_max_v: float = _f(-2.0, lo=-30.0, hi=0.0, doc="V, least negative end of the linear range (near)")
+    rail_min_v: float = _f(-24.0, lo=-30.0, hi=0.0, doc="V, output limit far from the probe (supply)")
+    rail_max_v: float = _f(-1.0, lo=-30.0, hi=0.0, doc="V, output limit near the probe")
+    clipping: str = _f("soft", choices=("soft", "hard"))
+    gain_error_std: float = _f(0.025, lo=0.0, hi=0.5, doc="relative scale-factor error, drawn once per probe")
+    offset_error_std: float = _f(0.05, lo=0.0, hi=5.0, doc="V, gap-voltage offset error, drawn once per probe")
+    white_noise_density: float = _f(2.0e-9, lo=0.0, hi=1e-5, doc="m/sqrt(Hz), one-sided, displacement equivalent")
+    pink_noise_density: float = _f(1.0e-8, lo=0.0, hi=1e-4, doc="m/sqrt(Hz) at 1 Hz, one-sided, PSD ~ 1/f")
+    pink_f_min: float = _f(0.01, lo=1e-6, hi=1e3, lo_open=True, doc="Hz, below it the 1/f noise flattens")
+    adc_bits: int = _f(16, lo=4, hi=32)
+    adc_min_v: float = _f(-24.0, lo=-100.0, hi=100.0, doc="V, lower end of the ADC full scale")
+    adc_max_v: float = _f(0.0, lo=-100.0, hi=100.0, doc="V, upper end of the ADC full scale")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunoutConfig:
+    amplitudes: tuple = _f((), doc="m, zero-to-peak runout of orders 1, 2, ... (reads as motion towards the probe)")
+    phases_deg: tuple = _f((), doc="deg, phase of each order in shaft body angle")
+    glitch_angle_deg: float = _f(0.0, lo=-360.0, hi=360.0, doc="deg, body angle of the scratch centre")
+    glitch_width_deg: float = _f(0.0, lo=0.0, hi=180.0, doc="deg, angular width of the scratch (0: none)")
+    glitch_depth: float = _f(0.0, lo=0.0, hi=1e-3, doc="m, scratch depth (gap grows: reads as motion away)")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ProbePlaneConfig:
+    angle_x_deg: float = _f(45.0, lo=-360.0, hi=360.0, doc="deg, X probe location (45: right of top dead centre)")
+    angle_y_deg: float = _f(135.0, lo=-360.0, hi=360.0, doc="deg, Y probe location (135: left of top dead centre)")
+    runout: RunoutConfig = _f({})
+
+
+@dataclass(frozen=True, kw_only=True)
+class KeyphasorSensorConfig:
+    plane: str = _f("journal_l", choices=("journal_l", "journal_r", "disk"), doc="shaft motion the probe also sees")
+    angle_deg: float = _f(90.0, lo=-360.0, hi=360.0, doc="deg, keyphasor probe location")
+    mark_angle_deg: float = _f(0.0, lo=-360.0, hi=360.0, doc="deg, shaft angle at which the notch leading edge passes")
+    notch_width_deg: float = _f(10.0, lo=0.0, hi=180.0, lo_open=True, doc="deg, leading to trailing edge")
+    edge_width_deg: float = _f(3.0, lo=0.0, hi=90.0, lo_open=True, doc="deg, edge blur by the probe's spot")
+    notch_depth: float = _f(1.0e-3, lo=0.0, hi=5e-3, lo_open=True, doc="m")
+    threshold_v: float = _f(-14.0, lo=-30.0, hi=0.0, doc="V, a mark when the voltage falls below it")
+    hysteresis_v: float = _f(1.0, lo=0.0, hi=30.0, lo_open=True, doc="V, re-armed above threshold + hysteresis")
+    white_noise_density: float = _f(2.0e-9, lo=0.0, hi=1e-5, doc="m/sqrt(Hz), one-sided")
+    timing_jitter: float = _f(2.0e-6, lo=0.0, hi=1e-2, doc="s rms, trigger jitter added to each mark")
+
+
+@dataclass(frozen=True, kw_only=True)
+class VelocitySensorConfig:
+    white_noise_density: float = _f(2.0e-7, lo=0.0, hi=1e-2, doc="(m/s)/sqrt(Hz), one-sided")
+    gain_error_std: float = _f(0.02, lo=0.0, hi=0.5, doc="relative sensitivity error, drawn once per sensor")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SensorsConfig:
+    seed: int = _f(20180101, lo=0, hi=2**63 - 1, doc="all sensor randomness (numpy PCG64, SeedSequence.spawn)")
+    probe: ProbeChainConfig = _f({})
+    journal_l: ProbePlaneConfig = _f({})
+    journal_r: ProbePlaneConfig = _f({})
+    disk: ProbePlaneConfig = _f({})
+    keyphasor: KeyphasorSensorConfig = _f({})
+    velocity: VelocitySensorConfig = _f({})
+
+
+@dataclass(frozen=True, kw_only=True)
+class HousingBearingConfig:
+    mass: float = _f(300.0, lo=0.0, hi=1e7, lo_open=True, doc="kg, modal mass of the pedestal")
+    stiffness_x: float = _f(1.0e9, lo=0.0, hi=1e13, lo_open=True, doc="N/m")
+    stiffness_y: float = _f(2.0e9, lo=0.0, hi=1e13, lo_open=True, doc="N/m")
+    damping_ratio: float = _f(0.05, lo=0.0, hi=10.0, doc="zeta, c = 2 zeta sqrt(k m), unless damping_x/y is set")
+    damping_x: float | None = _f(None, lo=0.0, hi=1e12, doc="N s/m, overrides damping_ratio")
+    damping_y: float | None = _f(None, lo=0.0, hi=1e12, doc="N s/m, overrides damping_ratio")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HousingConfig:
+    L: HousingBearingConfig = _f({})
+    R: HousingBearingConfig = _f({})
+
+
 @dataclass(frozen=True, kw_only=True)
 class Config:
     rotor: RotorConfig | None = _f(None)
@@ -172,6 +257,8 @@ class Config:
     thd: ThdConfig = _f({})
     numerics: NumericsConfig = _f({})
     simulation: SimulationConfig = _f({})
+    sensors: SensorsConfig = _f({})
+    housing: HousingConfig = _f({})
     gravity: float = _f(9.81, lo=0.0, hi=100.0)
     source: str = _f("", doc="path the config was read from")
 
@@ -195,7 +282,7 @@ class Config:
 
 
 # ------------------------------------------------------------------------------------- loading
-_SECTIONS_FROM_PAPER = ("surface", "lubricant", "thd", "numerics", "simulation", "gravity")
+_SECTIONS_FROM_PAPER = ("surface", "lubricant", "thd", "numerics", "simulation", "sensors", "housing", "gravity")
 
 
 def load_config(path: str | Path | None = None, overrides: dict | list[str] | None = None) -> Config:
@@ -393,6 +480,44 @@ def _cross_checks(cfg: Config) -> None:
         raise ConfigError("rotor.shaft.n_elements", r.shaft.n_elements, "an even number (a node at midspan)")
     if cfg.numerics.reynolds.n_z % 2 == 0:
         raise ConfigError("numerics.reynolds.n_z", cfg.numerics.reynolds.n_z, "an odd number (a node on the mid-plane)")
+    _sensor_checks(cfg.sensors)
+
+
+def _sensor_checks(s: SensorsConfig) -> None:
+    """Probe-chain voltages in order, runout lists of equal length, distinct probe angles, a keyphasor that triggers."""
+    p = s.probe
+    order = (("rail_min_v", p.rail_min_v), ("linear_min_v", p.linear_min_v), ("gap_voltage", p.gap_voltage),
+             ("linear_max_v", p.linear_max_v), ("rail_max_v", p.rail_max_v))
+    for (lo_key, lo), (key, value) in zip(order, order[1:]):
+        if not value > lo:
+            raise ConfigError(f"sensors.probe.{key}", value,
+                              f"must exceed sensors.probe.{lo_key} = {lo:g} V (rail_min < linear_min < gap_voltage "
+                              "< linear_max < rail_max)")
+    if not p.adc_max_v > p.adc_min_v:
+        raise ConfigError("sensors.probe.adc_max_v", p.adc_max_v, f"must exceed sensors.probe.adc_min_v = {p.adc_min_v:g} V")
+    for plane in ("journal_l", "journal_r", "disk"):
+        pc = getattr(s, plane)
+        r = pc.runout
+        if len(r.phases_deg) != len(r.amplitudes):
+            raise ConfigError(f"sensors.{plane}.runout.phases_deg", list(r.phases_deg),
+                              f"one phase per amplitude ({len(r.amplitudes)} amplitudes)")
+        if any(a < 0.0 or a > 1e-3 for a in r.amplitudes):
+            raise ConfigError(f"sensors.{plane}.runout.amplitudes", list(r.amplitudes), "each in [0, 0.001] m")
+        gap = (pc.angle_y_deg - pc.angle_x_deg) % 360.0
+        if min(gap, 360.0 - gap) < 1.0:
+            raise ConfigError(f"sensors.{plane}.angle_y_deg", pc.angle_y_deg,
+                              f"at least 1 deg from angle_x_deg = {pc.angle_x_deg:g} (two probes in one place)")
+    k = s.keyphasor
+    bottom = p.gap_voltage - p.sensitivity * k.notch_depth
+    if not bottom < k.threshold_v < p.gap_voltage:
+        raise ConfigError("sensors.keyphasor.threshold_v", k.threshold_v,
+                          f"between the notch bottom {bottom:g} V and the gap voltage {p.gap_voltage:g} V")
+    if not k.threshold_v + k.hysteresis_v < p.gap_voltage:
+        raise ConfigError("sensors.keyphasor.hysteresis_v", k.hysteresis_v,
+                          f"threshold_v + hysteresis_v below the gap voltage {p.gap_voltage:g} V (else never re-armed)")
+    if not k.edge_width_deg < k.notch_width_deg:
+        raise ConfigError("sensors.keyphasor.edge_width_deg", k.edge_width_deg,
+                          f"narrower than notch_width_deg = {k.notch_width_deg:g}")
 
 
 def _to_dict(obj) -> Any:
