@@ -1,0 +1,79 @@
+"""Bearing-housing vibration: a mass-spring-damper per bearing and direction, driven by the bearing-force reaction,
+with velocity transducers on it (mm/s) for ISO 20816-style casing evaluation.
+
+Reference: condition-monitoring.md Sec 1.6 and 2.4 (casing velocity criteria); issue 9 Sec 1. One-way coupling: the
+housing feels -F (F = SampleBlock.bearing_force, the film's force on the journal); its motion does not act back on
+the rotor. Exact discrete time: zero-order hold of the force over a sample, x[n+1] = Phi x[n] + Gamma u[n].
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.signal import lfilter, lfilter_zi, ss2tf
+
+from .noise import WhiteNoise
+
+
+def zoh(m: float, c: float, k: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Phi = exp(A dt), Gamma = int_0^dt exp(A s) ds B of m x'' + c x' + k x = u, state [x, v]."""
+    aug = np.zeros((3, 3))
+    aug[:2, :2] = [[0.0, 1.0], [-k / m, -c / m]]
+    aug[1, 2] = 1.0 / m
+    e = expm(aug * dt)
+    return e[:2, :2], e[:2, 2:3]
+
+
+def damping(m: float, k: float, ratio: float, c: float | None) -> float:
+    """c (N s/m): the explicit value when set, else 2 zeta sqrt(k m)."""
+    return float(c) if c is not None else 2.0 * ratio * math.sqrt(k * m)
+
+
+class HousingMSD:
+    """One housing direction: force (N, on the housing) -> displacement (m) and velocity (m/s), streaming.
+
+    Realised as two IIR filters (the ZOH transfer functions to x and to v); their states carry across blocks. The
+    first force sample sets the start at static equilibrium (x = u0 / k, v = 0): no start-up ring.
+    """
+
+    def __init__(self, m: float, c: float, k: float, sample_rate: float):
+        self.m, self.c, self.k = float(m), float(c), float(k)
+        phi, gamma = zoh(self.m, self.c, self.k, 1.0 / sample_rate)
+        self.filters = []
+        for row in (0, 1):
+            b, a = ss2tf(phi, gamma, np.eye(2)[row:row + 1], np.zeros((1, 1)))
+            self.filters.append((np.asarray(b[0], dtype=float), np.asarray(a, dtype=float)))
+        self.zi: list[np.ndarray] | None = None
+
+    def respond(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement and velocity at the sample times for the force samples u (N)."""
+        u = np.asarray(u, dtype=float)
+        if len(u) == 0:
+            return np.zeros(0), np.zeros(0)
+        if self.zi is None:
+            self.zi = [lfilter_zi(b, a) * u[0] for b, a in self.filters]
+        out = []
+        for i, (b, a) in enumerate(self.filters):
+            y, self.zi[i] = lfilter(b, a, u, zi=self.zi[i])
+            out.append(y)
+        return out[0], out[1]
+
+
+class VelocitySensor:
+    """A casing velocity transducer: housing velocity x its drawn gain, plus white noise; output in mm/s."""
+
+    def __init__(self, name: str, gain: float, noise: WhiteNoise):
+        self.name, self.gain, self.noise = name, float(gain), noise
+
+    @classmethod
+    def build(cls, name: str, sample_rate: float, seed: np.random.SeedSequence, density: float,
+              gain_error_std: float) -> "VelocitySensor":
+        """Gain error drawn once and a noise stream, each from its own child of `seed`."""
+        ss_cal, ss_noise = seed.spawn(2)
+        gain = 1.0 + gain_error_std * np.random.Generator(np.random.PCG64(ss_cal)).standard_normal()
+        return cls(name, gain, WhiteNoise(density, sample_rate, np.random.Generator(np.random.PCG64(ss_noise))))
+
+    def measure(self, v: np.ndarray) -> np.ndarray:
+        """mm/s."""
+        return 1e3 * (self.gain * np.asarray(v) + self.noise.draw(len(v)))
