@@ -142,8 +142,8 @@ sensors:
     plane: journal_l         # the shaft motion this probe also sees
     angle_deg: 90.0          # probe at top dead centre
     mark_angle_deg: 0.0      # notch leading edge passes the probe at shaft angle 0 (the model's keyphasor angle)
-    notch_width_deg: 10.0
-    edge_width_deg: 3.0      # edge blur by the probe's spot (raised cosine)
+    notch_width_deg: 20.0     # a notch of about 22 mm on the 125 mm journal
+    edge_width_deg: 8.0      # edge blur by the probe's sensing spot (about 9 mm; raised cosine)
     notch_depth: 1.0e-3      # m: the voltage drops by 7.87 V in the notch
     threshold_v: -14.0       # V, mark on the falling crossing (about half the notch depth)
     hysteresis_v: 1.0        # V, re-armed above -13 V

@@ -11,18 +11,31 @@ import math
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.signal import lfilter, lfilter_zi, ss2tf
+from scipy.signal import lfilter, lfilter_zi
 
 from .noise import WhiteNoise
 
 
 def zoh(m: float, c: float, k: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Phi = exp(A dt), Gamma = int_0^dt exp(A s) ds B of m x'' + c x' + k x = u, state [x, v]."""
+    """Phi = exp(A dt), Gamma = int_0^dt exp(A s) ds B of m x'' + c x' + k x = u in balanced form.
+
+    State [x, v / w_n], input u / k (w_n = sqrt(k/m)): every entry of A dt is of order w_n dt, so the matrix
+    exponential keeps full relative accuracy (the raw [x, v] form mixes 1/m and k/m, 9 decades apart).
+    """
+    wn = math.sqrt(k / m)
     aug = np.zeros((3, 3))
-    aug[:2, :2] = [[0.0, 1.0], [-k / m, -c / m]]
-    aug[1, 2] = 1.0 / m
+    aug[:2, :2] = [[0.0, wn], [-wn, -c / m]]
+    aug[1, 2] = wn
     e = expm(aug * dt)
-    return e[:2, :2], e[:2, 2:3]
+    return e[:2, :2], e[:2, 2]
+
+
+def zoh_filters(phi: np.ndarray, gamma: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """IIR (b, a) from the input to each state of x[n+1] = Phi x[n] + Gamma u[n]: C adj(zI - Phi) Gamma / det."""
+    a = np.array([1.0, -(phi[0, 0] + phi[1, 1]), phi[0, 0] * phi[1, 1] - phi[0, 1] * phi[1, 0]])
+    b_x = np.array([0.0, gamma[0], phi[0, 1] * gamma[1] - phi[1, 1] * gamma[0]])
+    b_v = np.array([0.0, gamma[1], phi[1, 0] * gamma[0] - phi[0, 0] * gamma[1]])
+    return [(b_x, a), (b_v, a)]
 
 
 def damping(m: float, k: float, ratio: float, c: float | None) -> float:
@@ -39,16 +52,13 @@ class HousingMSD:
 
     def __init__(self, m: float, c: float, k: float, sample_rate: float):
         self.m, self.c, self.k = float(m), float(c), float(k)
-        phi, gamma = zoh(self.m, self.c, self.k, 1.0 / sample_rate)
-        self.filters = []
-        for row in (0, 1):
-            b, a = ss2tf(phi, gamma, np.eye(2)[row:row + 1], np.zeros((1, 1)))
-            self.filters.append((np.asarray(b[0], dtype=float), np.asarray(a, dtype=float)))
+        self.wn = math.sqrt(self.k / self.m)
+        self.filters = zoh_filters(*zoh(self.m, self.c, self.k, 1.0 / sample_rate))
         self.zi: list[np.ndarray] | None = None
 
     def respond(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Displacement and velocity at the sample times for the force samples u (N)."""
-        u = np.asarray(u, dtype=float)
+        u = np.asarray(u, dtype=float) / self.k      # balanced input (see zoh)
         if len(u) == 0:
             return np.zeros(0), np.zeros(0)
         if self.zi is None:
@@ -57,7 +67,7 @@ class HousingMSD:
         for i, (b, a) in enumerate(self.filters):
             y, self.zi[i] = lfilter(b, a, u, zi=self.zi[i])
             out.append(y)
-        return out[0], out[1]
+        return out[0], self.wn * out[1]
 
 
 class VelocitySensor:
