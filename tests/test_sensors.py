@@ -349,6 +349,18 @@ def test_keyphasor_marks_one_per_turn_within_the_jitter_during_a_speed_ramp(fs, 
         assert np.any(err != 0.0)                                    # not the model's exact angle
 
 
+def test_hysteresis_gives_one_mark_per_turn_through_noise_chatter_at_the_threshold():
+    """A slow edge and 0.15 V rms noise cross the threshold many times per turn; a 1 V hysteresis keeps one mark."""
+    noisy = {"sensors.keyphasor.white_noise_density": 0.15 / S / math.sqrt(FS / 2)}
+    blk = still(50000, rpm=120.0)                                    # 10 turns
+    counts = {}
+    for hyst in (1.0, 0.02):
+        m = measure_in_blocks(chain({**noisy, "sensors.keyphasor.hysteresis_v": hyst}), blk, 5000)
+        counts[hyst] = len(m.keyphasor_marks)
+    assert counts[1.0] == 9            # edges at theta = 2 pi k, k = 0..9: the first (at t = 0, not armed) is missed
+    assert counts[0.02] > counts[1.0] + 3                            # without it the chatter adds marks
+
+
 def test_keyphasor_voltage_drops_by_the_notch_depth_under_the_probe():
     m = chain().measure(still(2000, rpm=60.0))                      # 0.036 deg per sample
     v = m.keyphasor_volts
