@@ -220,12 +220,13 @@ def test_white_noise_psd_equals_the_configured_density():
 def test_pink_noise_falls_10_db_per_decade_at_the_configured_level():
     dens = 1e-7
     m = noise_only({"sensors.probe.pink_noise_density": dens, "sensors.probe.pink_f_min": 0.01})
-    f, p = welch(m.volts[:, 2] / S, FS, nperseg=2**14)
-    centres = np.geomspace(2.0, 2000.0, 13)
-    level = np.array([np.mean(p[(f > c / 1.2) & (f < c * 1.2)]) for c in centres])
+    f, p = welch(m.volts / S, FS, nperseg=2**13, axis=0)
+    p = p.mean(axis=1)                                   # six independent probes: a sixth of the variance
+    centres = np.geomspace(5.0, 2000.0, 11)
+    level = np.array([np.mean(p[(f > c / 1.25) & (f < c * 1.25)]) for c in centres])
     slope = np.polyfit(np.log10(centres), 10 * np.log10(level), 1)[0]
-    assert slope == pytest.approx(-10.0, abs=0.5)
-    np.testing.assert_allclose(level * centres / dens**2, 1.0, rtol=0.25)     # PSD = density^2 / f
+    assert slope == pytest.approx(-10.0, abs=0.4)
+    np.testing.assert_allclose(level * centres / dens**2, 1.0, rtol=0.15)     # PSD = density^2 / f
 
 
 def test_pink_noise_has_no_seam_at_block_boundaries():

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.signal import lfilter
 
-POLES_PER_DECADE = 3   # ripple of the fitted 1/f bank about +-0.1 dB
+POLES_PER_DECADE = 2   # ripple of the fitted 1/f bank within +-0.15 dB (10 kHz, 0.01 Hz)
 
 
 class WhiteNoise:
@@ -66,9 +66,9 @@ class PinkNoise:
         """n samples continuing the previous call's (n x n_filters normals per call, consumed row by row)."""
         if not self.enabled or n == 0:
             return np.zeros(n)
-        w = self.rng.standard_normal((n, len(self.a)))
+        w = np.ascontiguousarray(self.rng.standard_normal((n, len(self.a))).T)   # row k drives filter k
         out = np.zeros(n)
         for k in range(len(self.a)):   # filters summed in a fixed order: bit-identical for any block split
-            y, self.zi[k] = lfilter([self.g[k]], [1.0, -self.a[k]], w[:, k], zi=self.zi[k])
+            y, self.zi[k] = lfilter([self.g[k]], [1.0, -self.a[k]], w[k], zi=self.zi[k])
             out += y
         return out
