@@ -432,6 +432,11 @@ def test_measured_block_on_a_model_block_keeps_the_orbit_within_noise_and_runout
     assert len(m.keyphasor_marks) == pytest.approx(len(blk.keyphasor), abs=1)
 
 
+def test_a_block_at_another_sample_rate_is_refused():
+    with pytest.raises(ValueError, match="sample_rate"):
+        chain(sample_rate=FS).measure(still(10, fs=2 * FS))
+
+
 def test_calibration_metadata_names_probes_angles_and_units():
     import json
     cal = chain(ideal=False).calibration()

@@ -126,6 +126,9 @@ class SensorChain:
     def measure(self, block: SampleBlock) -> MeasuredBlock:
         """The measurements of one block; advances every sensor's state (noise, filters, detector)."""
         n = len(block)
+        if n > 1 and abs((block.t[1] - block.t[0]) * self.sample_rate - 1.0) > 1e-6:
+            raise ValueError(f"block sampled at {1.0 / (block.t[1] - block.t[0]):.6g} Hz, the sensor chain was built "
+                             f"for {self.sample_rate:.6g} Hz (SensorChain.from_config(..., sample_rate=...))")
         volts, um, over, runout = (np.zeros((n, len(self.probes))) for _ in range(4))
         over = over.astype(bool)
         for j, probe in enumerate(self.probes):
