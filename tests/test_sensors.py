@@ -240,7 +240,8 @@ def test_pink_noise_has_no_seam_at_block_boundaries():
 # ------------------------------------------------------------------------------------- calibration
 def test_calibration_errors_have_the_configured_statistics_and_act_on_the_data():
     g_std, o_std = 0.025, 0.05
-    cfg = load_config(overrides={**IDEAL, "sensors.probe.gain_error_std": g_std, "sensors.probe.offset_error_std": o_std})
+    cfg = load_config(overrides={**IDEAL, "sensors.probe.gain_error_std": g_std,
+                                 "sensors.probe.offset_error_std": o_std})
     gains, offsets = [], []
     for seed in range(300):
         truth = SensorChain.from_config(cfg, seed=seed).truth_calibration()["probes"]
@@ -442,7 +443,7 @@ def test_calibration_metadata_names_probes_angles_and_units():
     cal = chain(ideal=False).calibration()
     json.dumps(cal)
     assert [p["name"] for p in cal["probes"]] == list(PROBE_NAMES)
-    assert cal["probes"][0]["angle_deg"] == pytest.approx(45.0) and cal["probes"][1]["angle_deg"] == pytest.approx(135.0)
+    assert [cal["probes"][i]["angle_deg"] for i in (0, 1)] == pytest.approx([45.0, 135.0])
     assert cal["probes"][0]["sensitivity_mv_per_mil"] == pytest.approx(199.9, abs=0.1)
     assert cal["units"]["um"].startswith("um") and "X horizontal" in cal["frame"]
     assert cal["chain"]["adc_step_v"] == pytest.approx(24.0 / 2**16)

@@ -494,7 +494,8 @@ def _sensor_checks(s: SensorsConfig) -> None:
                               f"must exceed sensors.probe.{lo_key} = {lo:g} V (rail_min < linear_min < gap_voltage "
                               "< linear_max < rail_max)")
     if not p.adc_max_v > p.adc_min_v:
-        raise ConfigError("sensors.probe.adc_max_v", p.adc_max_v, f"must exceed sensors.probe.adc_min_v = {p.adc_min_v:g} V")
+        raise ConfigError("sensors.probe.adc_max_v", p.adc_max_v,
+                          f"must exceed sensors.probe.adc_min_v = {p.adc_min_v:g} V")
     for plane in ("journal_l", "journal_r", "disk"):
         pc = getattr(s, plane)
         r = pc.runout
