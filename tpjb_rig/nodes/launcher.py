@@ -142,7 +142,7 @@ def check_overrides(model: str, overrides) -> None:
         if key.startswith("simulation.") and key not in RIG_SIMULATION_KEYS:
             raise ConfigError(key, None, f"not used by `run` (the rig reads {', '.join(RIG_SIMULATION_KEYS)}; "
                                          "revolution counts are for `simulate` and `sweep`)")
-        if model == "linear" and not key.startswith("simulation.") and not any(
+        if model == "linear" and not key.startswith(("simulation.", "sensors.", "housing.", "monitoring.")) and not any(
                 key == k or key.startswith(k + ".") for k in CONFIG_KEYS):
             raise ConfigError(key, None, "not used by the linear stand-in model (it reads "
                                          f"{', '.join(CONFIG_KEYS)}); use --model tpjb")
