@@ -135,3 +135,24 @@ def test_diagnostics_round_trip():
         (f,) = m.diagnostics_fields(back)
         assert (f["t"], f["level"], f["name"], f["message"], f["values"]) == (
             1.5, m.DIAGNOSTIC_WARN, "tpjb_rig/rub_detector", "rub suspected", {"score": "0.4"})
+
+
+def test_measured_probe_block_round_trip_turns_probe_axes_back_to_global_xy():
+    """A measured block (sensors chain, probes at 45 and 135 deg) decodes to the global X/Y motion it measured."""
+    from tpjb_rig.model.params import load_config
+    from tpjb_rig.sensors import SensorChain
+
+    cfg = load_config(None, ["sensors.probe.white_noise_density=1e-30", "sensors.probe.pink_noise_density=1e-30",
+                             "sensors.probe.gain_error_std=0", "sensors.probe.offset_error_std=0"])
+    blk = sample_block()
+    chain = SensorChain.from_config(cfg, sample_rate=10000.0)
+    meas = chain.measure(blk)
+    for msg in via_cdr(m.measured_probe_msg(meas, 10000.0, 17)):
+        cols = m.probe_columns(msg)
+        assert msg.frame == "probe" and list(msg.probe_names) == list(meas.probe_names)
+        runout = meas.truth_runout
+        for j, (c, ax, truth) in enumerate((("journal_l", "x", blk.journal[:, 0, 0]), ("journal_l", "y", blk.journal[:, 0, 1]),
+                                            ("disk", "x", blk.disk[:, 0]))):
+            # runout and the ADC step are in the measurement: within a few ADC steps plus the runout amplitude
+            assert np.max(np.abs(cols[f"{c}_{ax}"] - truth)) < 2e-6 + 2 * np.abs(runout).max()
+        assert set(m.probe_volts(msg)) == set(meas.probe_names)

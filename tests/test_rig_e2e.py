@@ -78,7 +78,7 @@ def test_multiprocess_run_with_the_tpjb_model(tmp_path):
     data = check_recording(run_dir, sim)
     h_min = np.array([m.h_min for _, m in data["/truth/bearing/L"]])
     assert h_min.shape == (5, 5) and np.all(np.isfinite(h_min)) and np.all(h_min < 2 * 163e-6)  # within 2 C_p
-    marks = np.array([mk.sec + mk.nanosec * 1e-9 for _, m in data["/rig/keyphasor"] for mk in m.marks])
+    marks = np.array([mk.sec + mk.nanosec * 1e-9 for _, m in data["/truth/keyphasor"] for mk in m.marks])
     assert len(marks) == 8 and np.diff(marks) == pytest.approx(0.006, rel=1e-6)   # 10 000 rpm for 0.05 s
     rerun_check(run_dir / "rig.mcap")
 

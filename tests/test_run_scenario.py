@@ -11,7 +11,8 @@ from .ros_support import next_domain_id, run_cli
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[1]
-DETERMINISTIC = ("/clock", "/rig/probes", "/rig/keyphasor", "/truth/bearing/L", "/truth/bearing/R", "/truth/labels")
+DETERMINISTIC = ("/clock", "/rig/probes", "/rig/keyphasor", "/rig/housing", "/truth/probes", "/truth/keyphasor",
+                 "/truth/bearing/L", "/truth/bearing/R", "/truth/labels")
 
 
 def raw_messages(path) -> dict[str, list[tuple[int, bytes]]]:

@@ -89,8 +89,8 @@ def test_speed_ramp_at_run_time_shows_in_probe_blocks_and_keyphasor(rig):
     n0 = len(got["/rig/probes"])
     assert all(r.successful for r in set_params(probe, ex, {"ramp_rpm_per_s": 1000.0, "speed_rpm": 7200.0}))
     assert spin_until(ex, lambda: got["/rig/probes"][-1].speed_rpm == 7200.0, 60.0)
-    assert spin_until(ex, lambda: len(got["/rig/keyphasor"][-1].marks) and
-                      got["/rig/keyphasor"][-1].speed_rpm[0] == 7200.0 and len(got["/rig/probes"]) > n0 + 150, 60.0)
+    assert spin_until(ex, lambda: len(got["/truth/keyphasor"][-1].marks) and
+                      got["/truth/keyphasor"][-1].speed_rpm[0] == 7200.0 and len(got["/rig/probes"]) > n0 + 150, 60.0)
     blocks = got["/rig/probes"][n0:]
     t = np.array([stamp(m) for m in blocks])
     v = np.array([m.speed_rpm for m in blocks])
@@ -100,7 +100,7 @@ def test_speed_ramp_at_run_time_shows_in_probe_blocks_and_keyphasor(rig):
     assert slope == pytest.approx(1000.0, rel=0.01)
     assert v[-1] == pytest.approx(7200.0)
     # once-per-rev marks after the ramp are 60/7200 s apart
-    marks = [mk.sec + mk.nanosec * 1e-9 for m in got["/rig/keyphasor"][-3:] for mk in m.marks]
+    marks = [mk.sec + mk.nanosec * 1e-9 for m in got["/truth/keyphasor"][-3:] for mk in m.marks]
     assert np.diff(marks) == pytest.approx(60.0 / 7200.0, rel=1e-6)
     assert any(s.state == "ramping" for s in got["/rig/status"])
 
@@ -117,12 +117,12 @@ def test_unbalance_step_at_run_time_scales_the_disk_orbit_linearly(rig):
         return float(np.mean(np.hypot(x - x.mean(), y - y.mean())))
 
     # 3 simulated s per level: the slowest mode decays with tau = 0.32 s, so the transient is < 1e-3
-    assert spin_until(ex, lambda: len(got["/rig/probes"]) >= 300, 60.0)
-    r1 = orbit_radius(got["/rig/probes"])
+    assert spin_until(ex, lambda: len(got["/truth/probes"]) >= 300, 60.0)
+    r1 = orbit_radius(got["/truth/probes"])
     assert set_params(probe, ex, {"unbalance": 0.0346 * 2.5})[0].successful
-    n0 = len(got["/rig/probes"])
-    assert spin_until(ex, lambda: len(got["/rig/probes"]) >= n0 + 300, 60.0)
-    r2 = orbit_radius(got["/rig/probes"])
+    n0 = len(got["/truth/probes"])
+    assert spin_until(ex, lambda: len(got["/truth/probes"]) >= n0 + 300, 60.0)
+    r2 = orbit_radius(got["/truth/probes"])
     assert r2 / r1 == pytest.approx(2.5, rel=0.01)
     assert got["/rig/status"][-1].unbalance == pytest.approx(0.0865)
     # and the level is the analytic Jeffcott response: |Q_disk| = m e w^2 / |k_dyn|

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RubStatus.msg"
   "msg/RigStatus.msg"
   "msg/Labels.msg"
+  "msg/HousingVelocity.msg"
   DEPENDENCIES std_msgs builtin_interfaces)
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

@@ -32,18 +32,21 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability
 TOPICS: dict[str, tuple[str, QoSProfile]] = {
     "/clock": ("rosgraph_msgs/msg/Clock", CLOCK_QOS),
     "/rig/probes": ("tpjb_rig_msgs/msg/ProbeBlock", SENSOR_QOS),
+    "/rig/housing": ("tpjb_rig_msgs/msg/HousingVelocity", SENSOR_QOS),
     "/rig/keyphasor": ("tpjb_rig_msgs/msg/Keyphasor", KEYPHASOR_QOS),
     "/rig/status": ("tpjb_rig_msgs/msg/RigStatus", STATUS_QOS),
     "/truth/bearing/L": ("tpjb_rig_msgs/msg/BearingState", TRUTH_QOS),
     "/truth/bearing/R": ("tpjb_rig_msgs/msg/BearingState", TRUTH_QOS),
+    "/truth/probes": ("tpjb_rig_msgs/msg/ProbeBlock", SENSOR_QOS),
+    "/truth/keyphasor": ("tpjb_rig_msgs/msg/Keyphasor", KEYPHASOR_QOS),
     "/truth/labels": ("tpjb_rig_msgs/msg/Labels", TRUTH_QOS),
     "/monitor/spectrum": ("tpjb_rig_msgs/msg/Spectrum", MONITOR_QOS),
     "/monitor/poincare": ("tpjb_rig_msgs/msg/PoincareSet", MONITOR_QOS),
     "/monitor/rub": ("tpjb_rig_msgs/msg/RubStatus", MONITOR_QOS),
     "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", MONITOR_QOS),
 }
-SIMULATOR_TOPICS = ("/clock", "/rig/probes", "/rig/keyphasor", "/rig/status", "/truth/bearing/L", "/truth/bearing/R",
-                    "/truth/labels")
+SIMULATOR_TOPICS = ("/clock", "/rig/probes", "/rig/keyphasor", "/rig/housing", "/rig/status", "/truth/bearing/L",
+                    "/truth/bearing/R", "/truth/labels", "/truth/probes", "/truth/keyphasor")
 
 
 def sim_time_override() -> Parameter:

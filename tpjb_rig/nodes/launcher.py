@@ -76,6 +76,8 @@ class RunPlan:
     config_text: str = ""                # its YAML, written by launch() before any node starts
     scenario_path: Path | None = None    # the scenario the simulator runs (run_dir/scenario.yaml), or None
     scenario_text: str = ""
+    sensors_path: Path | None = None     # the measurement chain's calibration (run_dir/sensors.json)
+    sensors_text: str = ""
     status: dict = field(default_factory=dict)   # filled by launch: failed node, stop signal, recovery
 
 
@@ -183,6 +185,10 @@ def make_plan(options: RunOptions, cfg) -> RunPlan:
         if sc.block_size:
             sim["block_size"] = int(sc.block_size)
         metadata += f",scenario={scenario_path}"
+    from ..sensors import SensorChain
+    sensors_path = run_dir / "sensors.json"
+    sensors_text = json.dumps(SensorChain.from_config(cfg, sample_rate=sim["sample_rate"]).calibration(), indent=1)
+    metadata += f",sensors={sensors_path}"
     params = {"simulator": sim,
               "recorder": {"path": str(mcap), "report_path": str(run_dir / "recorder.json"), "use_sim_time": True,
                            "metadata_files": metadata},
@@ -192,7 +198,8 @@ def make_plan(options: RunOptions, cfg) -> RunPlan:
               "rerun_bridge": {"use_sim_time": True, "viewer": viewer, "rrd_path": str(rrd) if rrd else "",
                                "config": config}}
     return RunPlan(run_dir, mcap, rrd, viewer, int(domain), nodes, params, config_path, cfg.to_yaml(),
-                   scenario_path=scenario_path, scenario_text=scenario_text)
+                   scenario_path=scenario_path, scenario_text=scenario_text, sensors_path=sensors_path,
+                   sensors_text=sensors_text + "\n")
 
 
 def prepare_run_dir(plan: RunPlan) -> None:
@@ -424,6 +431,8 @@ def launch(plan: RunPlan, announce=print) -> tuple[str, list[str]]:
         write_text_atomic(plan.config_path, plan.config_text)
     if plan.scenario_path is not None:
         write_text_atomic(plan.scenario_path, plan.scenario_text)
+    if plan.sensors_path is not None:
+        write_text_atomic(plan.sensors_path, plan.sensors_text)
     announce(f"{', '.join(plan.nodes)} on ROS domain {plan.domain_id} (loopback), logs in {log_dir}")
     # install both handlers explicitly: a launcher started as a background job of a non-interactive shell
     # inherits SIGINT as "ignored", and Python then never turns Ctrl-C into KeyboardInterrupt

@@ -1,6 +1,6 @@
 """Poincare monitor node: /rig/probes + /rig/keyphasor -> /monitor/poincare (PoincareSet per probe pair).
 
-Run: python -m tpjb_rig.nodes.poincare_monitor --ros-args -p window:=256 -p tol_rel:=0.001
+Run: python -m tpjb_rig.nodes.poincare_monitor --ros-args -p window:=256 -p tol_rel:=0.03
 """
 from __future__ import annotations
 
@@ -21,7 +21,8 @@ class PoincareMonitorNode(ProbeMonitorNode):
         declare_int(self, "window", 256, 12, 100000, "Poincare points kept and classified (revolutions)")
         declare_int(self, "publish_every", 16, 1, 100000, "new points between published sets")
         declare_int(self, "min_points", 36, 3, 100000, "points needed before the first set")
-        declare_float(self, "tol_rel", 1e-3, 1e-6, 0.5, "period tolerance relative to the orbit peak-to-peak")
+        # measured points carry probe noise and keyphasor jitter (about 1 % of the pk-pk): the tolerance sits above it
+        declare_float(self, "tol_rel", 0.03, 1e-6, 0.5, "period tolerance relative to the orbit peak-to-peak")
         declare_int(self, "max_period", MAX_PERIOD, 1, 64, "largest period n reported as Pn")
         self.declare_channels()
         self.add_on_set_parameters_callback(self.on_set)

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -18,8 +19,8 @@ from ..errors import IntegrationDiverged, TpjbRigError
 from .common import (TOPICS, SIMULATOR_TOPICS, QosGuard, check_choices, declare_float, declare_int, declare_string,
                      msg_class, run_node)
 from ..record.atomic import free_space_text, write_text_atomic
-from ..record.messages import (bearing_state_msg, clock_msg, keyphasor_msg, labels_msg, probe_block_msg,
-                               rig_status_msg)
+from ..record.messages import (bearing_state_msg, clock_msg, housing_msg, keyphasor_msg, labels_msg,
+                               measured_keyphasor_msg, measured_probe_msg, probe_block_msg, rig_status_msg)
 
 CHOICES = {"surface": ("rough", "smooth"), "model": ("tpjb", "linear")}
 REBUILD = ("sample_rate", "surface", "model", "config")   # need a new model or stepper
@@ -106,7 +107,8 @@ class SimulatorNode(Node):
         self.exit_code, self.done, self.error, self.wall_end = 0, False, "", None
         self.rev_offset, self.last_status_t = 0, -math.inf
         self.last_progress_wall = time.monotonic()
-        self.system = self.runner = None
+        self.system = self.runner = self.sensors = None
+        self.sensors_rate = None
         self.truth_regime = TruthRegime()
         self.rebuild(t0=0.0, phi0=0.0, keep_state=False)
         self.wall_start = self.wait_start = time.monotonic()
@@ -148,6 +150,12 @@ class SimulatorNode(Node):
         scenario = (load_scenario(self.p("scenario")) if self.p("scenario") else
                     manual_scenario(self.p("speed_rpm"), self.p("unbalance")))
         self.runner = ScenarioRunner(self.system, scenario, self.p("sample_rate"), self.p("block_size"))
+        if self.sensors is None or self.sensors_rate != self.p("sample_rate"):
+            from ..model.params import load_config
+            from ..sensors import SensorChain
+            self.sensors = SensorChain.from_config(load_config(self.p("config") or None),
+                                                   sample_rate=self.p("sample_rate"))
+            self.sensors_rate = self.p("sample_rate")
         if state is not None or t0 or phi0:
             self.runner.resume_from(state, t0, phi0)
 
@@ -257,10 +265,18 @@ class SimulatorNode(Node):
         """Clock first (end of block), then the block's messages stamped with its first sample."""
         fs = self.last_fs = self.p("sample_rate")
         self.publish("/clock", clock_msg(float(blk.t[-1]) + 1.0 / fs))
-        self.publish("/rig/probes", probe_block_msg(blk, fs, rev_offset=self.rev_offset))
-        kp = keyphasor_msg(blk, rev_offset=self.rev_offset)
+        # measured signals (what monitors consume), then the exact ones under /truth
+        m = self.sensors.measure(blk)
+        self.publish("/rig/probes", measured_probe_msg(m, float(blk.speed_rpm[0]), int(blk.revolution[0]) +
+                                                       self.rev_offset))
+        kp = measured_keyphasor_msg(m, float(blk.t[0]), np.interp(m.keyphasor_marks, blk.t, blk.speed_rpm))
         if kp is not None:
             self.publish("/rig/keyphasor", kp)
+        self.publish("/rig/housing", housing_msg(m))
+        self.publish("/truth/probes", probe_block_msg(blk, fs, rev_offset=self.rev_offset))
+        kp = keyphasor_msg(blk, rev_offset=self.rev_offset)
+        if kp is not None:
+            self.publish("/truth/keyphasor", kp)
         self.publish("/truth/bearing/L", bearing_state_msg(blk, 0))
         self.publish("/truth/bearing/R", bearing_state_msg(blk, 1))
         regime = self.truth_regime.update(blk.keyphasor.journal[:, 0, :])

@@ -55,7 +55,7 @@ def clock_msg(t: float):
 
 # ----------------------------------------------------------------------------------------- ProbeBlock
 def probe_block_msg(blk: SampleBlock, sample_rate: float, t_offset: float = 0.0, rev_offset: int = 0):
-    """Probe displacement block: journals L/R and disk, X/Y, stamp = first sample."""
+    """Exact probe displacement block (/truth/probes): journals L/R and disk, global X/Y, stamp = first sample."""
     msg = msg_class("tpjb_rig_msgs/msg/ProbeBlock")()
     msg.header.stamp = time_msg(t_offset + float(blk.t[0]))
     msg.header.frame_id = "rotor"
@@ -66,12 +66,90 @@ def probe_block_msg(blk: SampleBlock, sample_rate: float, t_offset: float = 0.0,
     msg.journal_l_x, msg.journal_l_y = f64(blk.journal[:, 0, 0]), f64(blk.journal[:, 0, 1])
     msg.journal_r_x, msg.journal_r_y = f64(blk.journal[:, 1, 0]), f64(blk.journal[:, 1, 1])
     msg.disk_x, msg.disk_y = f64(blk.disk[:, 0]), f64(blk.disk[:, 1])
+    msg.frame = "global"
+    return msg
+
+
+def measured_probe_msg(m, speed_rpm: float, revolution: int):
+    """Measured probe block (/rig/probes) of a sensors.MeasuredBlock: calibrated displacement along each probe's
+    axis (m), volts, the probe geometry; speed from the rig's tachometer, no shaft angle (NaN)."""
+    msg = msg_class("tpjb_rig_msgs/msg/ProbeBlock")()
+    msg.header.stamp = time_msg(float(m.t[0]))
+    msg.header.frame_id = "probes"
+    msg.sample_rate, msg.speed_rpm = float(m.sample_rate), float(speed_rpm)
+    msg.shaft_angle, msg.revolution = float("nan"), int(revolution)
+    for j, name in enumerate(m.probe_names):
+        setattr(msg, name, f64(m.um[:, j] * 1e-6))
+        setattr(msg, f"{name}_volts", f64(m.volts[:, j]))
+    msg.frame = "probe"
+    msg.probe_names = list(m.probe_names)
+    msg.probe_angle_deg = f64(np.degrees(m.probe_angle))
+    msg.sensitivity_v_per_m = f64(m.sensitivity)
+    msg.gap_voltage = f64(m.gap_voltage)
+    msg.over_range = array("I", np.asarray(m.over_range.sum(axis=0), dtype="<u4").tobytes())
     return msg
 
 
 def probe_columns(msg) -> dict[str, np.ndarray]:
-    """"<channel>_x"/"<channel>_y" -> float64 array of a ProbeBlock (a view, no copy, for array('d') fields)."""
-    return {f"{c}_{a}": as_f64(getattr(msg, f"{c}_{a}")) for c in CHANNELS for a in "xy"}
+    """"<channel>_x"/"<channel>_y" -> float64 global X/Y displacement of a ProbeBlock (m).
+
+    A measured block (frame "probe") is turned from its two probe axes per plane to global X/Y with the probe
+    angles the message itself declares (what a rack's orbit "rotation to true view" does); a truth block is
+    returned as is (views, no copy, for array('d') fields)."""
+    raw = {f"{c}_{a}": as_f64(getattr(msg, f"{c}_{a}")) for c in CHANNELS for a in "xy"}
+    if getattr(msg, "frame", "") != "probe":
+        return raw
+    names = list(msg.probe_names)
+    ang = np.radians(as_f64(msg.probe_angle_deg))
+    out = {}
+    for c in CHANNELS:
+        a1, a2 = ang[names.index(f"{c}_x")], ang[names.index(f"{c}_y")]
+        det = math.sin(a2 - a1)
+        if abs(det) < 1e-6:
+            raise ValueError(f"ProbeBlock: the {c} probes at {math.degrees(a1):g} and {math.degrees(a2):g} deg "
+                             "are parallel; no orbit can be formed")
+        r1, r2 = raw[f"{c}_x"], raw[f"{c}_y"]
+        # r_k = cos(a_k) X + sin(a_k) Y  ->  X, Y
+        out[f"{c}_x"] = (math.sin(a2) * r1 - math.sin(a1) * r2) / det
+        out[f"{c}_y"] = (-math.cos(a2) * r1 + math.cos(a1) * r2) / det
+    return out
+
+
+def probe_volts(msg) -> dict[str, np.ndarray]:
+    """"<probe>" -> V of a measured ProbeBlock ({} for a truth block)."""
+    if getattr(msg, "frame", "") != "probe":
+        return {}
+    return {n: as_f64(getattr(msg, f"{n}_volts")) for n in msg.probe_names}
+
+
+def measured_keyphasor_msg(m, t_block: float, speed_rpm_at_marks):
+    """Detected once-per-turn marks of the keyphasor probe in this block (/rig/keyphasor), or None if none."""
+    if len(m.keyphasor_marks) == 0:
+        return None
+    msg = msg_class("tpjb_rig_msgs/msg/Keyphasor")()
+    msg.header.stamp = time_msg(t_block)
+    msg.header.frame_id = "keyphasor"
+    msg.marks = [time_msg(float(t)) for t in m.keyphasor_marks]
+    msg.revolution = array("Q", np.asarray(m.keyphasor_index, dtype="<u8").tobytes())
+    msg.speed_rpm = f64(speed_rpm_at_marks)
+    return msg
+
+
+def housing_msg(m):
+    """/rig/housing: casing velocity (mm/s) of both bearings from a sensors.MeasuredBlock."""
+    msg = msg_class("tpjb_rig_msgs/msg/HousingVelocity")()
+    msg.header.stamp = time_msg(float(m.t[0]))
+    msg.header.frame_id = "housing"
+    msg.sample_rate = float(m.sample_rate)
+    hv = m.housing_velocity
+    msg.l_x, msg.l_y, msg.r_x, msg.r_y = f64(hv[:, 0, 0]), f64(hv[:, 0, 1]), f64(hv[:, 1, 0]), f64(hv[:, 1, 1])
+    return msg
+
+
+def housing_fields(msg) -> dict:
+    """/rig/housing as {t, sample_rate, l_x, l_y, r_x, r_y} (mm/s arrays)."""
+    return {"t": seconds(msg.header.stamp), "sample_rate": float(msg.sample_rate),
+            **{k: as_f64(getattr(msg, k)) for k in ("l_x", "l_y", "r_x", "r_y")}}
 
 
 # ------------------------------------------------------------------------------------------ Keyphasor
