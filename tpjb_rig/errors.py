@@ -38,3 +38,16 @@ class RecordingError(TpjbRigError, ValueError):
 
 class ViewerError(TpjbRigError, RuntimeError):
     """A rerun viewer or server could not be started or reached."""
+
+
+class MalformedMessage(TpjbRigError, ValueError):
+    """An incoming message breaks its contract (docs/INTERFACES.md); it is dropped, never processed.
+
+    `type_name` is the message type (e.g. "ProbeBlock"), `field` the offending field, `reason` what is wrong and
+    `kind` a short fixed category of it (non-finite, out-of-range, length-mismatch, too-long, empty, unknown-name,
+    bad-stamp, non-monotonic, ahead-of-clock): drop counters are keyed by field and kind, so they stay bounded.
+    """
+
+    def __init__(self, type_name: str, field: str, reason: str, kind: str = "invalid"):
+        self.type_name, self.field, self.reason, self.kind = type_name, field, reason, kind
+        super().__init__(f"{type_name}.{field}: {reason}")

@@ -2,7 +2,10 @@
 from __future__ import annotations
 
 import math
+import re
 import signal
+import traceback
+from collections import Counter
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
@@ -12,7 +15,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 
-from ..record.messages import msg_class, seconds, time_msg  # noqa: F401 (the nodes' wiring)
+from ..errors import MalformedMessage
+from ..record.messages import (DIAGNOSTIC_OK, DIAGNOSTIC_WARN, REPEATABLE_STAMPS, VALIDATORS, StampOrder,
+                               diagnostics_msg, msg_class, seconds, time_msg)  # noqa: F401 (the nodes' wiring)
 from .env import ensure_ament_prefix
 
 ensure_ament_prefix()
@@ -107,6 +112,130 @@ class QosGuard:
     def publisher(self, topic: str) -> PublisherEventCallbacks:
         """event_callbacks= for create_publisher."""
         return PublisherEventCallbacks(incompatible_qos=lambda s: self._report(topic, "publisher", s))
+
+
+def validator_for(topic: str):
+    """The validator of a rig topic's messages (a truth topic's BearingState must name that topic's bearing)."""
+    type_name = TOPICS[topic][0]
+    check = VALIDATORS[type_name]
+    if topic.startswith("/truth/bearing/"):
+        bearing = topic.rsplit("/", 1)[1]
+        return lambda msg: check(msg, bearing)
+    return check
+
+
+class InputGuard:
+    """Every incoming message validated before its handler runs (any DDS participant may publish anything).
+
+    A bad message is dropped: counted per topic and reason (field + kind), warned about at most every
+    `warn_period` s, and reported on /diagnostics as one DiagnosticStatus `tpjb_rig/<node>/input` (WARN once
+    anything was dropped), checked every `period` s of wall time and published when the counts changed.
+    Stamps must increase per stream (`StampOrder`) and lie at most `future_s` ahead of the node's clock.
+    A handler that still raises is caught and counted as `handler <Exception>`: no exception leaves a callback.
+    """
+
+    def __init__(self, node, period: float = 1.0, warn_period: float = 5.0, future_s: float = 60.0):
+        from rclpy.clock import Clock, ClockType
+
+        self.node, self.warn_period, self.future_s = node, warn_period, future_s
+        self.order = StampOrder()
+        self.accepted: Counter = Counter()          # topic -> n
+        self.dropped: Counter = Counter()           # (topic, reason) -> n
+        self.pub = node.create_publisher(msg_class(TOPICS["/diagnostics"][0]), "/diagnostics",
+                                         TOPICS["/diagnostics"][1])
+        self._reported: dict = {}
+        # wall clock: a node on sim time whose /clock stopped must still report
+        self.timer = node.create_timer(period, self.publish_if_changed, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @property
+    def name(self) -> str:
+        return f"tpjb_rig/{self.node.get_name()}/input"
+
+    def check(self, topic: str, msg, validate) -> None:
+        """Raise MalformedMessage if msg breaks its contract or its stream's order."""
+        type_name = TOPICS[topic][0]
+        t, stream = validate(msg)
+        now = self.node.get_clock().now().nanoseconds * 1e-9
+        if now > 0.0 and t > now + self.future_s:
+            raise MalformedMessage(type_name.rsplit("/", 1)[1], "header.stamp",
+                                   f"{t:.9g} s is more than {self.future_s:g} s ahead of the clock ({now:.9g} s)",
+                                   "ahead-of-clock")
+        self.order.check(type_name.rsplit("/", 1)[1], (topic, stream), t, type_name not in REPEATABLE_STAMPS)
+
+    def wrap(self, topic: str, handler, validate=None):
+        """The subscription callback: validate, then handle; a bad message is dropped and counted."""
+        validate = validate or validator_for(topic)
+
+        def callback(msg) -> None:
+            try:
+                self.check(topic, msg, validate)
+            except MalformedMessage as exc:
+                # indices left out of the key: the counters stay bounded whatever arrives
+                field = re.sub(r"\[\d+\]", "[]", exc.field)
+                self.drop(topic, f"{field} {exc.kind}", f"dropped a malformed message on {topic}: {exc}")
+                return
+            except (ValueError, TypeError, AttributeError, OverflowError) as exc:   # a field of the wrong kind
+                self.drop(topic, f"unreadable {type(exc).__name__}", f"dropped an unreadable message on {topic}: "
+                                                                     f"{exc}")
+                return
+            self.accepted[topic] += 1
+            try:
+                handler(msg)
+            except Exception as exc:  # noqa: BLE001 - the last line of defence: a node must outlive any message
+                self.drop(topic, f"handler {type(exc).__name__}",
+                          f"handling a message on {topic} failed, message dropped: {exc!r}\n"
+                          f"{traceback.format_exc(limit=4)}", error=True)
+        return callback
+
+    def drop(self, topic: str, reason: str, text: str, error: bool = False) -> None:
+        self.dropped[(topic, reason)] += 1
+        log = self.node.get_logger()
+        (log.error if error else log.warning)(f"{text} ({self.total_dropped()} dropped so far)",
+                                              throttle_duration_sec=self.warn_period)
+
+    def total_dropped(self) -> int:
+        return sum(self.dropped.values())
+
+    def handler_errors(self) -> int:
+        return sum(n for (_, reason), n in self.dropped.items() if reason.startswith("handler "))
+
+    def values(self) -> dict[str, str]:
+        """KeyValues of the status: received and dropped per topic, dropped per topic and reason."""
+        out = {f"accepted {t}": str(n) for t, n in sorted(self.accepted.items())}
+        out.update({f"dropped {t} {r}": str(n) for (t, r), n in sorted(self.dropped.items())})
+        out["dropped total"] = str(self.total_dropped())
+        return out
+
+    def status_msg(self):
+        """/diagnostics: this node's input status (OK: nothing dropped; WARN: what was dropped, worst first)."""
+        dropped = self.total_dropped()
+        if dropped:
+            worst = ", ".join(f"{t} {r} x{n}" for (t, r), n in self.dropped.most_common(3))
+            text, level = f"dropped {dropped} malformed message(s): {worst}", DIAGNOSTIC_WARN
+        else:
+            text, level = f"all {sum(self.accepted.values())} messages valid", DIAGNOSTIC_OK
+        t = max(self.node.get_clock().now().nanoseconds * 1e-9, 0.0)
+        return diagnostics_msg(t, self.name, level, text, self.values())
+
+    def publish_if_changed(self) -> None:
+        """Publish the status when the drop counts changed since the last one."""
+        if dict(self.dropped) != self._reported:
+            self._reported = dict(self.dropped)
+            self.pub.publish(self.status_msg())
+
+    def summary(self) -> str:
+        """One line for the node's log at exit."""
+        dropped = self.total_dropped()
+        if not dropped:
+            return f"{self.node.get_name()}: all {sum(self.accepted.values())} received messages valid"
+        per = ", ".join(f"{t} {r} x{n}" for (t, r), n in sorted(self.dropped.items()))
+        return f"{self.node.get_name()}: dropped {dropped} malformed message(s): {per}"
+
+    def reset(self) -> None:
+        self.order.reset()
+        self.accepted.clear()
+        self.dropped.clear()
+        self._reported = {}
 
 
 def qos_yaml_entries(infos) -> list[dict]:

@@ -1,7 +1,8 @@
 """Shared base of the probe monitors (FFT, Poincare, rub): /rig/probes + /rig/keyphasor in, a stream object fed.
 
 A subclass declares its parameters, builds `self.stream` (an analysis object with `add_marks(t, rev, rpm)` and
-`add_block(t0, sample_rate, columns)`) in `rebuild()`, and publishes what `add_block` returns in `handle()`.
+`add_block(t0, sample_rate, columns)`) in `rebuild()`, and publishes what `add_block` returns in `publish_result()`.
+Every message is validated first (`InputGuard`): a malformed one is dropped and counted on /diagnostics.
 """
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ..model.blocks import CHANNELS
 from ..record.messages import keyphasor_arrays, probe_columns, seconds
-from .common import KEYPHASOR_QOS, TOPICS, QosGuard, declare_string, msg_class, sim_time_override
+from .common import KEYPHASOR_QOS, TOPICS, InputGuard, QosGuard, declare_string, msg_class, sim_time_override
 
 # sensor_data (best effort, volatile) with a deep reader history: a block burst that arrives while a window is
 # being analysed waits in the queue instead of being dropped (a drop restarts the analysis window)
@@ -46,6 +47,7 @@ class ProbeMonitorNode(Node):
         overrides = [sim_time_override()] + list(kwargs.pop("parameter_overrides", []))
         super().__init__(node_name, parameter_overrides=overrides, **kwargs)
         self.qos = QosGuard(self)
+        self.guard = InputGuard(self)
         self.published = 0
 
     def declare_channels(self) -> None:
@@ -59,11 +61,13 @@ class ProbeMonitorNode(Node):
                                      event_callbacks=self.qos.publisher(topic))
 
     def subscribe_probes(self) -> None:
-        """/rig/probes (on_probes) and /rig/keyphasor (on_keyphasor) subscriptions, QoS-guarded."""
-        self.create_subscription(msg_class(TOPICS["/rig/probes"][0]), "/rig/probes", self.on_probes, PROBE_QOS,
+        """/rig/probes (on_probes) and /rig/keyphasor (on_keyphasor) subscriptions, QoS-guarded and validated."""
+        self.create_subscription(msg_class(TOPICS["/rig/probes"][0]), "/rig/probes",
+                                 self.guard.wrap("/rig/probes", self.on_probes), PROBE_QOS,
                                  event_callbacks=self.qos.subscription("/rig/probes"))
-        self.create_subscription(msg_class(TOPICS["/rig/keyphasor"][0]), "/rig/keyphasor", self.on_keyphasor,
-                                 KEYPHASOR_QOS, event_callbacks=self.qos.subscription("/rig/keyphasor"))
+        self.create_subscription(msg_class(TOPICS["/rig/keyphasor"][0]), "/rig/keyphasor",
+                                 self.guard.wrap("/rig/keyphasor", self.on_keyphasor), KEYPHASOR_QOS,
+                                 event_callbacks=self.qos.subscription("/rig/keyphasor"))
 
     def on_keyphasor(self, msg) -> None:
         self.stream.add_marks(*keyphasor_arrays(msg))
@@ -74,3 +78,8 @@ class ProbeMonitorNode(Node):
     def publish_result(self, result, msg) -> None:
         """Publish what the stream returned for one probe block (subclass)."""
         raise NotImplementedError
+
+    def close(self) -> None:
+        """At exit: the input status once more (while the recorder still runs) and a line in the log."""
+        self.guard.publish_if_changed()
+        print(self.guard.summary(), flush=True)

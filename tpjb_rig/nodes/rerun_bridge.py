@@ -29,7 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from ..errors import TpjbRigError
 from ..record.rerun_viewer import open_sinks, stop_process
 from ..record.rig_logger import RigLogger, bearing_clearance
-from .common import TOPICS, QosGuard, declare_float, declare_int, declare_string, msg_class, run_node, \
+from .common import TOPICS, InputGuard, QosGuard, declare_float, declare_int, declare_string, msg_class, run_node, \
     sim_time_override
 from .env import VIEWER_PREFIX
 
@@ -73,30 +73,24 @@ class RerunBridgeNode(Node):
         # The native viewer is the user's window: it stays open after the run; a web server is ours to stop.
         self.owns_viewer = self.sink == "web"
         self.guard = QosGuard(self)
+        self.input = InputGuard(self)
         self.logger = None
         if self.rec is not None:
             self.logger = RigLogger(self.rec, clearance=bearing_clearance(config or None),
                                               **options)
             for topic, handler in self.logger.handlers().items():
                 type_name, qos = TOPICS[topic]
-                self.create_subscription(msg_class(type_name), topic, self._guarded(topic, handler),
+                self.create_subscription(msg_class(type_name), topic, self.input.wrap(topic, handler),
                                          PROBE_QOS if topic == "/rig/probes" else qos,
                                          event_callbacks=self.guard.subscription(topic))
         # Printed last: the launcher (and the user) can rely on the node being ready once this line is out.
         print(VIEWER_PREFIX + desc, flush=True)
         self.get_logger().info(f"sink {self.sink}: {desc}")
 
-    def _guarded(self, topic: str, handler):
-        """A bad message is reported and skipped; it must not stop the viewer of a running rig."""
-        def callback(msg) -> None:
-            try:
-                handler(msg)
-            except ValueError as exc:
-                self.get_logger().error(f"{topic}: {exc}", throttle_duration_sec=5.0)
-        return callback
-
     def close(self) -> None:
         """Flush and close the recording (the .rrd gets its footer), stop the web server we started."""
+        self.input.publish_if_changed()
+        print(self.input.summary(), flush=True)
         if self.rec is not None:
             self.rec.flush(timeout_sec=10.0)
             self.rec.disconnect()

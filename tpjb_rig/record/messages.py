@@ -4,6 +4,9 @@ Encoders: model/analysis results -> messages (float64[] fields as `array('d')` v
 ros2-stack.md 5.8). Decoders: a message -> numpy arrays and plain values; they accept both rclpy messages and the
 objects mcap_ros2 decodes from a recording (same field names), so the live nodes, the rerun logger and the
 offline readers share them. Message classes are imported on first use: decoding needs no built interfaces.
+Validators (`validate_<type>`, one per message type, beside its decoder) raise `MalformedMessage` naming the
+field and the reason for a message that breaks the contract (any DDS participant may publish anything); for a
+good one they return its stamp and stream, whose order `StampOrder` checks.
 """
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..errors import MalformedMessage
 from ..model.blocks import BEARINGS, CHANNELS, SampleBlock
 
 
@@ -53,6 +57,135 @@ def clock_msg(t: float):
     return msg_class("rosgraph_msgs/msg/Clock")(clock=time_msg(t))
 
 
+# ------------------------------------------------------------------------------------- validation
+# Sensible sizes and ranges of incoming messages (a message outside them is dropped, not processed).
+MAX_BLOCK_SAMPLES = 100_000        # per ProbeBlock array (the simulator's block_size is at most 10 000)
+MAX_ARRAY = 1 << 20                # any other float64[] field (a 65 536-point FFT has 32 769 bins)
+MAX_ITEMS = 10_000                 # keyphasor marks, Poincare points, flags, features
+MAX_PADS = 64
+MAX_TEXT = 4096                    # characters of a string field
+SAMPLE_RATE_RANGE = (1.0, 1.0e7)   # Hz: below 1 Hz a block spans hours; the rig samples at 100 Hz .. 100 kHz
+MAX_SPEED_RPM = 1.0e6
+MAX_DISPLACEMENT = 1.0             # m: a probe value beyond 1 m is no displacement of a journal
+MAX_STAMP_S = 2.0 ** 31            # builtin_interfaces sec is an int32; rerun and the analysis use int64 ns
+
+
+class Checked(tuple):
+    """(stamp in s, stream): what a validator returns for a good message (stream = channel, bearing, names)."""
+
+    def __new__(cls, stamp: float, stream: str = ""):
+        return super().__new__(cls, (stamp, stream))
+
+    stamp = property(lambda self: self[0])
+    stream = property(lambda self: self[1])
+
+
+def check_stamp(type_name: str, stamp, field: str = "header.stamp") -> float:
+    """Seconds of a builtin_interfaces/Time with sec >= 0 and nanosec in [0, 1e9)."""
+    sec, nanosec = int(stamp.sec), int(stamp.nanosec)
+    if not 0 <= sec < MAX_STAMP_S:
+        raise MalformedMessage(type_name, field, f"sec = {sec}: must be in [0, 2^31) (sim time starts at 0)",
+                               "bad-stamp")
+    if not 0 <= nanosec < 1_000_000_000:
+        raise MalformedMessage(type_name, field, f"nanosec = {nanosec}: must be in [0, 1e9)", "bad-stamp")
+    return sec + 1.0e-9 * nanosec
+
+
+def check_number(type_name: str, field: str, value, lo: float = -math.inf, hi: float = math.inf,
+                 allow_nan: bool = False) -> float:
+    """A numeric field that is finite (or NaN where the contract allows it) and in [lo, hi]."""
+    v = float(value)
+    if math.isnan(v) and allow_nan:
+        return v
+    if not math.isfinite(v):
+        raise MalformedMessage(type_name, field, f"{v!r}: must be finite", "non-finite")
+    if not lo <= v <= hi:
+        raise MalformedMessage(type_name, field, f"{v:.6g}: must be in [{lo:g}, {hi:g}]", "out-of-range")
+    return v
+
+
+def check_array(type_name: str, field: str, values, max_len: int = MAX_ARRAY, min_len: int = 0,
+                bound: float = math.inf, allow_nan: bool = False) -> np.ndarray:
+    """A float64[] field of min_len..max_len finite elements (NaN where allowed), each |value| <= bound."""
+    n = len(values)
+    if n > max_len:
+        raise MalformedMessage(type_name, field, f"{n} elements: at most {max_len}", "too-long")
+    if n < min_len:
+        raise MalformedMessage(type_name, field, f"{n} elements: at least {min_len}", "empty")
+    a = as_f64(values)
+    bad = ~np.isfinite(a)
+    if allow_nan:
+        bad &= ~np.isnan(a)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise MalformedMessage(type_name, field, f"element {i} = {a[i]!r}: must be finite", "non-finite")
+    if n and bound < math.inf:
+        over = np.abs(np.nan_to_num(a)) > bound
+        if over.any():
+            i = int(np.argmax(over))
+            raise MalformedMessage(type_name, field, f"element {i} = {a[i]:.6g}: |value| must be <= {bound:g}",
+                                   "out-of-range")
+    return a
+
+
+def check_lengths(type_name: str, fields: dict) -> int:
+    """Fields that must share one length (the first one sets it); returns that length."""
+    items = list(fields.items())
+    first, n = items[0][0], len(items[0][1])
+    for name, values in items[1:]:
+        if len(values) != n:
+            raise MalformedMessage(type_name, name, f"{len(values)} elements, but {first} has {n}",
+                                   "length-mismatch")
+    return n
+
+
+def check_text(type_name: str, field: str, value, choices=None, max_len: int = MAX_TEXT) -> str:
+    """A string field of at most max_len characters, one of `choices` if given."""
+    text = str(value)
+    if len(text) > max_len:
+        raise MalformedMessage(type_name, field, f"{len(text)} characters: at most {max_len}", "too-long")
+    if choices is not None and text not in choices:
+        raise MalformedMessage(type_name, field, f"{text[:40]!r}: must be one of {', '.join(choices)}",
+                               "unknown-name")
+    return text
+
+
+def check_count(type_name: str, field: str, values, max_len: int = MAX_ITEMS) -> int:
+    """A sequence field of at most max_len items."""
+    n = len(values)
+    if n > max_len:
+        raise MalformedMessage(type_name, field, f"{n} items: at most {max_len}", "too-long")
+    return n
+
+
+class StampOrder:
+    """Monotonic stamps per stream (topic plus channel, bearing or status names): an older (or, strict, a repeated)
+    stamp is dropped.
+
+    One stale message never blocks a stream for good: after `resync_after` consecutive stamps behind the newest
+    the stream is taken to have restarted (e.g. a foreign participant once sent a stamp far ahead).
+    """
+
+    def __init__(self, resync_after: int = 50):
+        self.resync_after = resync_after
+        self.last: dict[tuple, float] = {}
+        self.behind: dict[tuple, int] = {}
+
+    def check(self, type_name: str, key: tuple, t: float, strict: bool = True) -> None:
+        last = self.last.get(key)
+        if last is not None and (t < last or (strict and t == last)):
+            self.behind[key] = self.behind.get(key, 0) + 1
+            if self.behind[key] < self.resync_after:
+                raise MalformedMessage(type_name, "header.stamp", f"{t:.9g} s is not after {last:.9g} s, the "
+                                                                  "newest stamp of this stream", "non-monotonic")
+        self.behind[key] = 0
+        self.last[key] = t
+
+    def reset(self) -> None:
+        self.last.clear()
+        self.behind.clear()
+
+
 # ----------------------------------------------------------------------------------------- ProbeBlock
 def probe_block_msg(blk: SampleBlock, sample_rate: float, t_offset: float = 0.0, rev_offset: int = 0):
     """Probe displacement block: journals L/R and disk, X/Y, stamp = first sample."""
@@ -74,6 +207,21 @@ def probe_columns(msg) -> dict[str, np.ndarray]:
     return {f"{c}_{a}": as_f64(getattr(msg, f"{c}_{a}")) for c in CHANNELS for a in "xy"}
 
 
+def validate_probe_block(msg) -> Checked:
+    """A ProbeBlock: rate in SAMPLE_RATE_RANGE, speed >= 0, six non-empty finite arrays of one length within 1 m."""
+    T = "ProbeBlock"
+    t = check_stamp(T, msg.header.stamp)
+    check_number(T, "sample_rate", msg.sample_rate, *SAMPLE_RATE_RANGE)
+    check_number(T, "speed_rpm", msg.speed_rpm, 0.0, MAX_SPEED_RPM)
+    check_number(T, "shaft_angle", msg.shaft_angle)
+    check_number(T, "revolution", msg.revolution, 0, 2.0 ** 62)
+    fields = {f"{c}_{a}": getattr(msg, f"{c}_{a}") for c in CHANNELS for a in "xy"}
+    for name, values in fields.items():
+        check_array(T, name, values, MAX_BLOCK_SAMPLES, 1, MAX_DISPLACEMENT)
+    check_lengths(T, fields)
+    return Checked(t)
+
+
 # ------------------------------------------------------------------------------------------ Keyphasor
 def keyphasor_msg(blk: SampleBlock, t_offset: float = 0.0, rev_offset: int = 0):
     """Once-per-rev marks inside the block, or None when the block holds none."""
@@ -93,6 +241,24 @@ def keyphasor_arrays(msg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, revolution, speed_rpm) of a Keyphasor message."""
     return (np.array([seconds(m) for m in msg.marks], dtype=float), np.asarray(msg.revolution, dtype=np.int64),
             np.asarray(msg.speed_rpm, dtype=float))
+
+
+def validate_keyphasor(msg) -> Checked:
+    """A Keyphasor: as many marks as revolutions and speeds, both non-decreasing, speeds in [0, MAX_SPEED_RPM]."""
+    T = "Keyphasor"
+    t = check_stamp(T, msg.header.stamp)
+    check_count(T, "marks", msg.marks)
+    check_lengths(T, {"marks": msg.marks, "revolution": msg.revolution, "speed_rpm": msg.speed_rpm})
+    tm = np.array([check_stamp(T, m, f"marks[{i}]") for i, m in enumerate(msg.marks)], dtype=float)
+    if np.any(np.diff(tm) < 0.0):
+        raise MalformedMessage(T, "marks", "mark times decrease", "non-monotonic")
+    rev = np.asarray(msg.revolution, dtype=np.uint64)
+    if rev.size and (int(rev.max()) >= 2 ** 62 or np.any(np.diff(rev.astype(np.int64)) < 0)):
+        raise MalformedMessage(T, "revolution", "must be non-decreasing and < 2^62", "out-of-range")
+    speed = check_array(T, "speed_rpm", msg.speed_rpm, MAX_ITEMS)
+    if speed.size and (speed.min() < 0.0 or speed.max() > MAX_SPEED_RPM):
+        raise MalformedMessage(T, "speed_rpm", f"must be in [0, {MAX_SPEED_RPM:g}] rpm", "out-of-range")
+    return Checked(t)
 
 
 # --------------------------------------------------------------------------------------- BearingState
@@ -132,6 +298,23 @@ def bearing_state_fields(msg) -> dict:
     return out
 
 
+BEARING_PAD_ARRAYS = ("pad_tilt", "h_min", "hydro_force", "asperity_force", "asperity_force_max", "friction_force")
+
+
+def validate_bearing_state(msg, bearing: str | None = None) -> Checked:
+    """A BearingState: a known bearing (the expected one if given), per-pad arrays of one length, finite values."""
+    T = "BearingState"
+    t = check_stamp(T, msg.header.stamp)
+    name = check_text(T, "bearing", msg.bearing, (bearing,) if bearing else BEARINGS)
+    pads = {k: getattr(msg, k) for k in BEARING_PAD_ARRAYS}
+    for k, v in pads.items():
+        check_array(T, k, v, MAX_PADS)
+    check_lengths(T, {**pads, "contact": msg.contact})
+    for k in ("force_x", "force_y", "hydro_force_total", "asperity_force_total", "friction_force_total"):
+        check_number(T, k, getattr(msg, k))
+    return Checked(t, name)
+
+
 # ------------------------------------------------------------------------------------------ RigStatus
 def rig_status_msg(t: float, speed_rpm: float, setpoint_rpm: float, unbalance: float, rtf: float,
                    rtf_target: float, blocks: int, samples: int, surface: str, state: str):
@@ -153,6 +336,19 @@ RIG_STATUS_FIELDS = ("speed_rpm", "speed_setpoint_rpm", "unbalance", "sim_time",
 def rig_status_fields(msg) -> dict:
     """A RigStatus as plain values (the keyword names of `rig_status_msg` are its field names)."""
     return {"t": seconds(msg.header.stamp), **{k: getattr(msg, k) for k in RIG_STATUS_FIELDS}}
+
+
+def validate_rig_status(msg) -> Checked:
+    """A RigStatus: finite speeds, unbalance, times and real-time factors (>= 0); short texts."""
+    T = "RigStatus"
+    t = check_stamp(T, msg.header.stamp)
+    for k, lo, hi in (("speed_rpm", 0.0, MAX_SPEED_RPM), ("speed_setpoint_rpm", 0.0, MAX_SPEED_RPM),
+                      ("unbalance", 0.0, math.inf), ("sim_time", 0.0, MAX_STAMP_S),
+                      ("real_time_factor", 0.0, math.inf), ("real_time_factor_target", 0.0, math.inf)):
+        check_number(T, k, getattr(msg, k), lo, hi)
+    check_text(T, "surface", msg.surface, max_len=64)
+    check_text(T, "state", msg.state)
+    return Checked(t)
 
 
 # ------------------------------------------------------------------------------------------- Spectrum
@@ -185,6 +381,30 @@ def spectrum_fields(msg) -> dict:
     return out
 
 
+def validate_spectrum(msg) -> Checked:
+    """A Spectrum: known channel, df > 0, rate in range, X/Y and forward/reverse spectra each of one length and
+    finite (the nX amplitudes/phases and subsync values may be NaN: not resolvable)."""
+    T = "Spectrum"
+    t = check_stamp(T, msg.header.stamp)
+    channel = check_text(T, "channel", msg.channel, CHANNELS)
+    check_number(T, "speed_rpm", msg.speed_rpm, 0.0, MAX_SPEED_RPM)
+    check_number(T, "sample_rate", msg.sample_rate, *SAMPLE_RATE_RANGE)
+    check_number(T, "n_fft", msg.n_fft, 2, 1 << 22)
+    check_number(T, "df", msg.df, 1.0e-6, SAMPLE_RATE_RANGE[1])
+    for k in ("magnitude_x", "magnitude_y", "full_forward", "full_reverse"):
+        check_array(T, k, getattr(msg, k), MAX_ARRAY, 2)
+    check_lengths(T, {"magnitude_x": msg.magnitude_x, "magnitude_y": msg.magnitude_y})
+    check_lengths(T, {"full_forward": msg.full_forward, "full_reverse": msg.full_reverse})
+    check_array(T, "orders", msg.orders, MAX_ITEMS)
+    for k in ("amplitude_x", "phase_x_deg", "amplitude_y", "phase_y_deg"):
+        check_array(T, k, getattr(msg, k), MAX_ITEMS, allow_nan=True)
+    check_lengths(T, {k: getattr(msg, k) for k in ("orders", "amplitude_x", "phase_x_deg", "amplitude_y",
+                                                  "phase_y_deg")})
+    check_number(T, "subsync_x", msg.subsync_x, allow_nan=True)
+    check_number(T, "subsync_y", msg.subsync_y, allow_nan=True)
+    return Checked(t, channel)
+
+
 # ---------------------------------------------------------------------------------------- PoincareSet
 def poincare_msg(update):
     """PoincareSet message of one analysis.classify.PoincareUpdate."""
@@ -206,6 +426,21 @@ def poincare_fields(msg) -> dict:
             "k_01": float(msg.k_01)}
 
 
+def validate_poincare(msg) -> Checked:
+    """A PoincareSet: known channel, x/y of one length, finite and within 1 m; k_01 NaN (not computed) or finite."""
+    T = "PoincareSet"
+    t = check_stamp(T, msg.header.stamp)
+    channel = check_text(T, "channel", msg.channel, CHANNELS)
+    check_number(T, "speed_rpm", msg.speed_rpm, 0.0, MAX_SPEED_RPM)
+    check_array(T, "x", msg.x, MAX_ITEMS, 0, MAX_DISPLACEMENT)
+    check_array(T, "y", msg.y, MAX_ITEMS, 0, MAX_DISPLACEMENT)
+    check_lengths(T, {"x": msg.x, "y": msg.y})
+    check_number(T, "period", msg.period, 0, 1000)
+    check_text(T, "regime", msg.regime, max_len=64)
+    check_number(T, "k_01", msg.k_01, allow_nan=True)
+    return Checked(t, channel)
+
+
 # ------------------------------------------------------------------------------------------ RubStatus
 def rub_status_msg(result):
     """RubStatus message of one analysis.rub.RubResult."""
@@ -223,6 +458,21 @@ def rub_status_fields(msg) -> dict:
     return {"t": seconds(msg.header.stamp), "score": float(msg.score), "rub": bool(msg.rub),
             "flags": [str(f) for f in msg.flags],
             "features": dict(zip([str(n) for n in msg.feature_names], as_f64(msg.feature_values).tolist()))}
+
+
+def validate_rub_status(msg) -> Checked:
+    """A RubStatus: finite score >= 0, short flags, as many feature values as names (a value may be NaN/inf)."""
+    T = "RubStatus"
+    t = check_stamp(T, msg.header.stamp)
+    check_number(T, "score", msg.score, 0.0, 1.0e6)
+    check_count(T, "flags", msg.flags)
+    for i, f in enumerate(msg.flags):
+        check_text(T, f"flags[{i}]", f, max_len=256)
+    check_count(T, "feature_names", msg.feature_names)
+    check_lengths(T, {"feature_names": msg.feature_names, "feature_values": msg.feature_values})
+    for i, f in enumerate(msg.feature_names):
+        check_text(T, f"feature_names[{i}]", f, max_len=256)
+    return Checked(t)
 
 
 # ---------------------------------------------------------------------------------------- diagnostics
@@ -253,3 +503,37 @@ def diagnostics_fields(msg) -> list[dict]:
     return [{"t": t, "level": diagnostic_level(s), "name": str(s.name), "message": str(s.message),
              "hardware_id": str(s.hardware_id), "values": {str(kv.key): str(kv.value) for kv in s.values}}
             for s in msg.status]
+
+
+def validate_diagnostics(msg) -> Checked:
+    """A DiagnosticArray: at most 1000 statuses, levels OK..STALE, short texts; stream = the status names."""
+    T = "DiagnosticArray"
+    t = check_stamp(T, msg.header.stamp)
+    check_count(T, "status", msg.status, 1000)
+    names = []
+    for i, s in enumerate(msg.status):
+        level = diagnostic_level(s)
+        if not DIAGNOSTIC_OK <= level <= DIAGNOSTIC_STALE:
+            raise MalformedMessage(T, f"status[{i}].level", f"{level}: must be 0..3 (OK..STALE)", "out-of-range")
+        names.append(check_text(T, f"status[{i}].name", s.name, max_len=256))
+        check_text(T, f"status[{i}].message", s.message)
+        check_text(T, f"status[{i}].hardware_id", s.hardware_id, max_len=256)
+        check_count(T, f"status[{i}].values", s.values, 1000)
+        for kv in s.values:
+            check_text(T, f"status[{i}].values.key", kv.key, max_len=256)
+            check_text(T, f"status[{i}].values.value", kv.value)
+    return Checked(t, ",".join(names))
+
+
+# type -> validator (validate_bearing_state also takes the bearing its topic carries)
+VALIDATORS = {
+    "tpjb_rig_msgs/msg/ProbeBlock": validate_probe_block,
+    "tpjb_rig_msgs/msg/Keyphasor": validate_keyphasor,
+    "tpjb_rig_msgs/msg/BearingState": validate_bearing_state,
+    "tpjb_rig_msgs/msg/RigStatus": validate_rig_status,
+    "tpjb_rig_msgs/msg/Spectrum": validate_spectrum,
+    "tpjb_rig_msgs/msg/PoincareSet": validate_poincare,
+    "tpjb_rig_msgs/msg/RubStatus": validate_rub_status,
+    "diagnostic_msgs/msg/DiagnosticArray": validate_diagnostics,
+}
+REPEATABLE_STAMPS = ("diagnostic_msgs/msg/DiagnosticArray",)   # several nodes' statuses may share a stamp
