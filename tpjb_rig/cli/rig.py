@@ -75,5 +75,7 @@ def print_summary(s: dict, plan) -> None:
     print(f"  recording: {plan.mcap}")
     if plan.rrd is not None:
         print(f"  rerun file: {plan.rrd}\n  view: .venv/bin/rerun {plan.rrd}   (or .venv/bin/rerun {plan.mcap})")
+        if plan.viewer == "web":   # the served viewer stops with the run: say so, and how to get it back
+            print(f"  web viewer: stopped with the run; reopen it with: .venv/bin/rerun {plan.rrd} --web-viewer")
     else:
         print(f"  view: .venv/bin/tpjb-rig view {plan.mcap}  then  .venv/bin/rerun <file>.rrd")

@@ -9,8 +9,16 @@ Parameters (read at start):
                       native: starts the native viewer (left open for the user) where DISPLAY/WAYLAND_DISPLAY is
                               set; without a display it warns and falls back to rrd
                       rrd:    saves the stream to rrd_path;  none: logs nothing (rrd if rrd_path is given)
-  rrd_path            .rrd file; with web/native the stream is also saved there ("" = none)
-  grpc_port, web_port 9876, 9090: loopback ports of the viewer's gRPC server and of the web viewer
+  rrd_path            .rrd file; with web/native the stream is also saved there ("" = none), through its own
+                      recording stream: a viewer that stops reading never stalls the file, and at the end the
+                      file is finished first; the viewer then gets at most 3 s (a slow browser never fails a run)
+  grpc_port, web_port 9876, 9090: loopback ports of the viewer's gRPC server and of the web viewer; a busy port
+                      (e.g. a stale server) is replaced by the next free one, announced in the viewer line
+  server_memory_limit web: what the served viewer keeps for (late) browsers, oldest data dropped first ("512MiB")
+Thinning and memory (each chunk in an .rrd costs ~1 kB of RAM until the file closes, so few large chunks):
+  timebase_interval   sim s of probe samples sent as one chunk per timebase entity (0.5; 0 = every block)
+  timebase_decimation keep every k-th probe sample on the timebase (1 = all; orbits always use all samples)
+  flush_interval      wall s between the rerun batcher's flushes (1.0): the live view lags by up to this
   config              rig YAML: the bearing clearance circle C_b is drawn around the journal orbits ("" = none)
   orbit_revolutions   revolutions drawn in each orbit (4)
   orbit_interval      sim seconds between orbit redraws (0.02)
@@ -21,13 +29,15 @@ Parameters (read at start):
 """
 from __future__ import annotations
 
+import os
+import sys
 import warnings
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..errors import TpjbRigError
-from ..record.rerun_viewer import open_sinks, stop_process
+from ..record.rerun_viewer import FLUSH_TIMEOUT_S, close_recording, open_sinks, stop_process
 from ..record.rig_logger import RigLogger, bearing_clearance
 from .common import TOPICS, InputGuard, QosGuard, declare_float, declare_int, declare_string, msg_class, run_node, \
     sim_time_override
@@ -50,6 +60,9 @@ class RerunBridgeNode(Node):
         grpc_port = declare_int(self, "grpc_port", 9876, 1024, 65535, "loopback port of the viewer's gRPC server")
         web_port = declare_int(self, "web_port", 9090, 1024, 65535, "loopback port of the web viewer")
         config = declare_string(self, "config", "", "rig YAML (for the bearing clearance circle)")
+        memory_limit = declare_string(self, "server_memory_limit", "512MiB",
+                                      "web: memory the served viewer keeps for browsers (oldest dropped first)")
+        flush_interval = declare_float(self, "flush_interval", 1.0, 0.05, 10.0, "wall s between rerun flushes")
         options = dict(
             orbit_revolutions=declare_float(self, "orbit_revolutions", 4.0, 0.5, 100.0, "revolutions per orbit"),
             orbit_interval=declare_float(self, "orbit_interval", 0.02, 0.0, 10.0, "sim s between orbit redraws"),
@@ -59,15 +72,21 @@ class RerunBridgeNode(Node):
             cascade_interval=declare_float(self, "cascade_interval", 0.2, 0.0, 60.0, "sim s between cascade redraws"),
             cascade_max_order=declare_float(self, "cascade_max_order", 3.0, 0.5, 50.0,
                                             "cascade x range: +-this order of running speed"),
+            timebase_interval=declare_float(self, "timebase_interval", 0.5, 0.0, 10.0,
+                                            "sim s of probe samples per timebase chunk"),
+            timebase_decimation=declare_int(self, "timebase_decimation", 1, 1, 1000,
+                                            "keep every k-th probe sample on the timebase"),
         )
         if viewer not in VIEWERS:
             raise TpjbRigError(f"parameter viewer = {viewer!r}: must be one of {', '.join(VIEWERS)}")
         self.exit_code = 0
         self.viewer_proc = None
+        self.viewer_stuck = False
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             self.rec, self.sink, self.viewer_proc, desc = open_sinks(
-                viewer, rrd_path=rrd_path or None, grpc_port=grpc_port, web_port=web_port)
+                viewer, rrd_path=rrd_path or None, grpc_port=grpc_port, web_port=web_port,
+                flush_interval=flush_interval, server_memory_limit=memory_limit)
         for w in caught:
             self.get_logger().warning(str(w.message))
         # The native viewer is the user's window: it stays open after the run; a web server is ours to stop.
@@ -92,8 +111,11 @@ class RerunBridgeNode(Node):
         self.input.publish_if_changed()
         print(self.input.summary(), flush=True)
         if self.rec is not None:
-            self.rec.flush(timeout_sec=10.0)
-            self.rec.disconnect()
+            self.logger.flush()
+            if not close_recording(self.rec):
+                self.viewer_stuck = True
+                print("rerun_bridge: the viewer did not take the last data within "
+                      f"{FLUSH_TIMEOUT_S:g} s (slow or gone browser); the .rrd is complete", flush=True)
             counts = ", ".join(f"{k} {v}" for k, v in sorted(self.logger.counts.items())) or "no messages"
             print(f"rerun_bridge: logged {counts}", flush=True)  # the ROS context may already be shut down
             self.rec = None
@@ -103,7 +125,14 @@ class RerunBridgeNode(Node):
 
 def main(args=None) -> int:
     """Entry point: python -m tpjb_rig.nodes.rerun_bridge --ros-args -p viewer:=... -p rrd_path:=..."""
-    return run_node(RerunBridgeNode, args)
+    nodes = []
+    code = run_node(lambda: nodes.append(RerunBridgeNode()) or nodes[-1], args)
+    if nodes and nodes[-1].viewer_stuck:
+        # a gRPC stream still blocked on a dead viewer would hold up the interpreter's exit: the .rrd is
+        # finished and the web server stopped, so leave without waiting for it
+        sys.stdout.flush()
+        os._exit(code)
+    return code
 
 
 if __name__ == "__main__":

@@ -101,11 +101,16 @@ def log_probe_block(rec: rr.RecordingStream, t0: float, sample_rate: float,
     """Expand one probe block onto the sim_time axis (sample k at t0 + k/fs); returns those times."""
     n = len(next(iter(channels.values()))[0])
     t = t0 + np.arange(n) / sample_rate
+    log_timebase(rec, t, channels)
+    return t
+
+
+def log_timebase(rec: rr.RecordingStream, t: np.ndarray, channels: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+    """Probe samples at times t (s) on the timebase: one chunk per entity, however many samples."""
     index = [rr.TimeColumn(TIMELINE, duration=t)]
     for ch, (x, y) in channels.items():
         rec.send_columns(f"/timebase/{ch}/x", indexes=index, columns=rr.Scalars.columns(scalars=x * UM))
         rec.send_columns(f"/timebase/{ch}/y", indexes=index, columns=rr.Scalars.columns(scalars=y * UM))
-    return t
 
 
 def log_keyphasor_marks(rec: rr.RecordingStream, channel: str, t_marks: np.ndarray, x_at_marks: np.ndarray) -> None:

@@ -20,6 +20,7 @@ def log_mcap(rec: rr.RecordingStream, mcap_path: str | os.PathLike, *, clearance
     handlers = logger.handlers()
     for topic, _log_ns, msg in iter_messages(mcap_path, handlers):
         handlers[topic](msg)
+    logger.flush()
     return logger.counts
 
 

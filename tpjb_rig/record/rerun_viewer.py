@@ -1,11 +1,18 @@
-"""Rerun sinks and viewer processes: .rrd file, gRPC to a native viewer or to a served web viewer (loopback only)."""
+"""Rerun sinks and viewer processes: .rrd file, gRPC to a native viewer or to a served web viewer (loopback only).
+
+Reliability: the .rrd has its own recording stream (a viewer that stops reading can never stall the file, and the
+file is finished first at the end); a web server child dies with its parent (PR_SET_PDEATHSIG) and is only
+started on ports that are free (else the next free ones, announced).
+"""
 from __future__ import annotations
 
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import uuid
 import warnings
@@ -17,6 +24,9 @@ import rerun as rr
 from ..errors import TpjbRigError, ViewerError
 from .rerun_blueprint import make_blueprint
 from .rerun_log import APPLICATION_ID
+
+PORT_SEARCH = 20          # ports tried above a busy one
+FLUSH_TIMEOUT_S = 3.0     # wall s the last data may take to reach a viewer at the end (the .rrd never waits)
 
 def rerun_executable() -> str:
     """The rerun CLI binary shipped in the rerun-sdk wheel (rerun_cli/rerun), else `rerun` on PATH.
@@ -68,13 +78,56 @@ def web_viewer_url(grpc_port: int, web_port: int) -> str:
     return f"http://127.0.0.1:{web_port}/?url={quote(grpc_url(grpc_port), safe='')}"
 
 
-def start_web_server(grpc_port: int, web_port: int, timeout: float = 30.0) -> subprocess.Popen:
-    """Start `rerun --serve-web` bound to 127.0.0.1 as a child process; returns once both ports listen."""
+def port_in_use(port: int) -> bool:
+    """True when something listens on port (loopback or any address) or it cannot be bound on 127.0.0.1."""
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+            return True
+    except OSError:
+        pass
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+    return False
+
+
+def free_port_from(port: int, taken: set[int] = frozenset(), search: int = PORT_SEARCH) -> int:
+    """port if free, else the next free one within `search` ports (warned about); ViewerError if none is."""
+    for candidate in range(port, min(port + search + 1, 65536)):
+        if candidate not in taken and not port_in_use(candidate):
+            if candidate != port:
+                warnings.warn(f"port {port} is in use (a stale rerun server?): using {candidate} instead",
+                              stacklevel=3)
+            return candidate
+    raise ViewerError(f"ports {port}..{port + search} on 127.0.0.1 are all in use (a stale rerun server? "
+                      f"stop it, or choose other ports with grpc_port/web_port)")
+
+
+def die_with_parent() -> None:
+    """preexec: the child gets SIGTERM when its parent dies (Linux PR_SET_PDEATHSIG), even by kill -9."""
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+def start_web_server(grpc_port: int, web_port: int, timeout: float = 30.0,
+                     server_memory_limit: str = "1GiB") -> subprocess.Popen:
+    """Start `rerun --serve-web` bound to 127.0.0.1 as a child process tied to this one; returns once both ports
+    listen. A busy port is replaced by the next free one (warned); the ports used are `proc.grpc_port/web_port`.
+    `server_memory_limit` bounds what the server keeps for late viewers (the oldest data goes first)."""
+    grpc_port = free_port_from(grpc_port)
+    web_port = free_port_from(web_port, {grpc_port})
     exe = rerun_executable()
     disable_analytics(exe)
     proc = subprocess.Popen([exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
-                             "--web-viewer-port", str(web_port)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+                             "--web-viewer-port", str(web_port), "--server-memory-limit", server_memory_limit],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                            preexec_fn=die_with_parent)
+    proc.grpc_port, proc.web_port = grpc_port, web_port
     try:
         wait_for_port(grpc_port, proc, timeout)
         wait_for_port(web_port, proc, timeout)
@@ -116,13 +169,71 @@ def stop_process(proc: subprocess.Popen | None, timeout: float = 5.0) -> None:
         proc.wait(timeout)
 
 
-def new_recording(recording_id: str | None = None) -> rr.RecordingStream:
-    """A fresh recording stream of the rig (no global state)."""
-    return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or str(uuid.uuid4()))
+def new_recording(recording_id: str | None = None, flush_interval: float | None = None) -> rr.RecordingStream:
+    """A fresh recording stream of the rig (no global state).
+
+    flush_interval: wall s between the batcher's flushes (rerun's default 0.2 s); every flush sends one chunk per
+    entity logged since, and each chunk of an .rrd costs memory until the file is closed (see rig_logger)."""
+    kwargs = {}
+    if flush_interval is not None:
+        kwargs["batcher_config"] = rr.ChunkBatcherConfig(flush_tick=float(flush_interval), flush_num_bytes=8 << 20)
+    return rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or str(uuid.uuid4()), **kwargs)
+
+
+class TeeRecording:
+    """The rig's streams as one: the .rrd file and the viewer each get their own RecordingStream (same recording
+    id), so a viewer that stops reading cannot hold up the file, and `close` finishes the file first."""
+
+    def __init__(self, file_rec: rr.RecordingStream, viewer_rec: rr.RecordingStream):
+        self.file_rec, self.viewer_rec = file_rec, viewer_rec
+        self.streams = (file_rec, viewer_rec)
+
+    def log(self, *args, **kwargs) -> None:
+        for r in self.streams:
+            r.log(*args, **kwargs)
+
+    def send_columns(self, *args, **kwargs) -> None:
+        for r in self.streams:
+            r.send_columns(*args, **kwargs)
+
+    def set_time(self, *args, **kwargs) -> None:
+        for r in self.streams:
+            r.set_time(*args, **kwargs)
+
+    def flush(self, timeout_sec: float = 1e38) -> None:
+        for r in self.streams:
+            r.flush(timeout_sec=timeout_sec)
+
+    def disconnect(self) -> None:
+        for r in self.streams:
+            r.disconnect()
+
+
+def close_recording(rec, viewer_timeout: float = FLUSH_TIMEOUT_S) -> bool:
+    """Finish a recording: the .rrd first (complete, with its footer), then at most `viewer_timeout` s for the
+    viewer to take the rest. Returns False when the viewer did not (its stream is then abandoned, not waited on)."""
+    file_rec, viewer_rec = (rec.file_rec, rec.viewer_rec) if isinstance(rec, TeeRecording) else (rec, None)
+    if viewer_rec is None and getattr(rec, "viewer_only", False):
+        file_rec, viewer_rec = None, rec
+    if file_rec is not None:
+        file_rec.flush()
+        file_rec.disconnect()
+    if viewer_rec is None:
+        return True
+
+    def finish() -> None:
+        viewer_rec.flush(timeout_sec=viewer_timeout)
+        viewer_rec.disconnect()
+
+    worker = threading.Thread(target=finish, name="rerun-viewer-flush", daemon=True)
+    worker.start()
+    worker.join(viewer_timeout + 1.0)
+    return not worker.is_alive()
 
 
 def open_sinks(viewer: str, *, rrd_path: str | None = None, grpc_port: int = 9876, web_port: int = 9090,
-               recording_id: str | None = None):
+               recording_id: str | None = None, flush_interval: float | None = None,
+               server_memory_limit: str = "1GiB"):
     """A recording stream with the sinks for `viewer` (web|native|rrd|none|auto) and the rig blueprint.
 
     Returns (stream or None, the sink actually used, the viewer child process or None, a line for the user).
@@ -146,18 +257,23 @@ def open_sinks(viewer: str, *, rrd_path: str | None = None, grpc_port: int = 987
         raise TpjbRigError("viewer rrd needs an rrd_path")
     if rrd_path:
         Path(rrd_path).parent.mkdir(parents=True, exist_ok=True)
-    file_sinks = [rr.FileSink(str(rrd_path))] if rrd_path else []
-    rec = new_recording(recording_id)
+    recording_id = recording_id or str(uuid.uuid4())
+    file_rec = None
+    if rrd_path:
+        file_rec = new_recording(recording_id, flush_interval)
+        file_rec.set_sinks(rr.FileSink(str(rrd_path)), default_blueprint=make_blueprint())
     if viewer == "rrd":
-        rec.set_sinks(*file_sinks, default_blueprint=make_blueprint())
-        return rec, "rrd", None, f"saving {rrd_path} (open it with: rerun {rrd_path})"
+        return file_rec, "rrd", None, f"saving {rrd_path} (open it with: rerun {rrd_path})"
     if viewer == "web":
-        proc = start_web_server(grpc_port, web_port)
-        desc = f"rerun web viewer: {web_viewer_url(grpc_port, web_port)}"
+        proc = start_web_server(grpc_port, web_port, server_memory_limit=server_memory_limit)
+        grpc_port = proc.grpc_port
+        desc = f"rerun web viewer: {web_viewer_url(grpc_port, proc.web_port)}"
     else:
         proc = start_native_viewer(grpc_port)
         desc = f"rerun native viewer on {grpc_url(grpc_port)}"
-    rec.set_sinks(rr.GrpcSink(grpc_url(grpc_port)), *file_sinks, default_blueprint=make_blueprint())
+    viewer_rec = new_recording(recording_id, flush_interval)
+    viewer_rec.set_sinks(rr.GrpcSink(grpc_url(grpc_port)), default_blueprint=make_blueprint())
+    viewer_rec.viewer_only = True
     if rrd_path:
         desc += f"; also saving {rrd_path}"
-    return rec, viewer, proc, desc
+    return (TeeRecording(file_rec, viewer_rec) if file_rec is not None else viewer_rec), viewer, proc, desc

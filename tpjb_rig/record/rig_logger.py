@@ -1,5 +1,11 @@
 """`RigLogger`: rig messages (live from the bridge, or decoded from an MCAP) -> rerun logs, with the recent
-samples kept for orbits and the spectra kept for the cascade."""
+samples kept for orbits and the spectra kept for the cascade.
+
+Memory: every chunk sent to an .rrd sink costs an entry (~1 kB) in the file's footer index, kept in memory
+until the file is closed, so a long run must send few chunks: `timebase_interval` gathers the probe samples
+(and keyphasor marks) of that many sim seconds into one chunk per entity, `timebase_decimation` keeps every
+k-th sample; orbits, spectra and the cascade are throttled by their own intervals.
+"""
 from __future__ import annotations
 
 from collections import deque
@@ -11,7 +17,7 @@ import rerun as rr
 from ..errors import TpjbRigError
 from .messages import as_f64, diagnostic_level, probe_columns, seconds
 from .rerun_log import (CHANNEL_TITLES, DIAGNOSTIC_LEVELS, VIEW_ORDER, log_alarm, log_cascade, log_keyphasor_marks,
-                        log_orbit, log_poincare, log_probe_block, log_rub, log_spectrum, log_status, log_styles,
+                        log_orbit, log_poincare, log_rub, log_spectrum, log_status, log_styles, log_timebase,
                         log_truth)
 
 
@@ -20,7 +26,8 @@ class RigLogger:
 
     def __init__(self, rec: rr.RecordingStream, *, clearance: float | None = None, orbit_revolutions: float = 4.0,
                  orbit_interval: float = 0.02, spectrum_max_order: float = 5.0, cascade_rows: int = 40,
-                 cascade_interval: float = 0.2, cascade_max_order: float = 3.0):
+                 cascade_interval: float = 0.2, cascade_max_order: float = 3.0, timebase_interval: float = 0.0,
+                 timebase_decimation: int = 1):
         if orbit_revolutions <= 0.0:
             raise ValueError(f"orbit_revolutions = {orbit_revolutions}: must be > 0")
         if orbit_interval < 0.0:
@@ -33,6 +40,15 @@ class RigLogger:
             raise ValueError(f"cascade_interval = {cascade_interval}: must be >= 0 s")
         if cascade_max_order <= 0.0:
             raise ValueError(f"cascade_max_order = {cascade_max_order}: must be > 0")
+        if timebase_interval < 0.0:
+            raise ValueError(f"timebase_interval = {timebase_interval}: must be >= 0 s")
+        if int(timebase_decimation) < 1:
+            raise ValueError(f"timebase_decimation = {timebase_decimation}: must be an integer >= 1")
+        self.timebase_interval = float(timebase_interval)
+        self.timebase_decimation = int(timebase_decimation)
+        self.timebase_pending: list[tuple[np.ndarray, dict]] = []   # (t, channels) not yet sent
+        self.timebase_samples = 0                                   # samples seen, for a steady decimation phase
+        self.marks_pending: list[tuple[np.ndarray, dict]] = []      # (t_marks, channel -> x at marks) not yet sent
         self.cascade_interval = cascade_interval
         self.cascade_max_order = cascade_max_order
         self.last_cascade_t: dict[str, float] = {ch: -np.inf for ch in VIEW_ORDER}
@@ -66,13 +82,33 @@ class RigLogger:
         if msg.sample_rate <= 0.0:
             raise ValueError(f"ProbeBlock.sample_rate = {msg.sample_rate}: must be > 0 Hz")
         self.speed_rpm = float(msg.speed_rpm)
-        t = log_probe_block(self.rec, seconds(msg.header.stamp), float(msg.sample_rate), channels)
+        t = seconds(msg.header.stamp) + np.arange(len(channels["disk"][0])) / float(msg.sample_rate)
+        self.timebase_pending.append((t, channels))
         self.blocks.append((t, channels))
         self._trim(t[-1])
         self._flush_marks()
+        if t[-1] - self.timebase_pending[0][0][0] >= self.timebase_interval:
+            self.flush()
         if t[-1] - self.last_orbit_t >= self.orbit_interval:
             self._log_orbits(t[-1])
             self.last_orbit_t = t[-1]
+
+    def flush(self) -> None:
+        """Send the gathered probe samples and keyphasor marks (call once more at the end of a recording)."""
+        if self.timebase_pending:
+            t = np.concatenate([b[0] for b in self.timebase_pending])
+            k = self.timebase_decimation
+            keep = slice((-self.timebase_samples) % k, None, k)
+            self.timebase_samples += len(t)
+            log_timebase(self.rec, t[keep], {ch: (np.concatenate([b[1][ch][0] for b in self.timebase_pending])[keep],
+                                                  np.concatenate([b[1][ch][1] for b in self.timebase_pending])[keep])
+                                             for ch in VIEW_ORDER})
+            self.timebase_pending = []
+        if self.marks_pending:
+            tm = np.concatenate([m[0] for m in self.marks_pending])
+            for ch in VIEW_ORDER:
+                log_keyphasor_marks(self.rec, ch, tm, np.concatenate([m[1][ch] for m in self.marks_pending]))
+            self.marks_pending = []
 
     def keyphasor(self, msg) -> None:
         """Keyphasor: exact once-per-rev mark times (logged once the probe samples around them are in)."""
@@ -109,8 +145,9 @@ class RigLogger:
         if not ready:
             return 0
         tm = np.asarray(ready)
-        for ch in VIEW_ORDER:
-            log_keyphasor_marks(self.rec, ch, tm, np.interp(tm, t, xy[ch][0]))
+        self.marks_pending.append((tm, {ch: np.interp(tm, t, xy[ch][0]) for ch in VIEW_ORDER}))
+        if not self.timebase_pending:
+            self.flush()   # marks that came after their block's samples were sent
         self.marks.extend(ready)
         return len(ready)
 
