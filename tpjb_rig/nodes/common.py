@@ -146,6 +146,14 @@ class InputGuard:
         self._reported: dict = {}
         # wall clock: a node on sim time whose /clock stopped must still report
         self.timer = node.create_timer(period, self.publish_if_changed, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.guard_clock()
+
+    def guard_clock(self) -> None:
+        """Validate rclpy's own /clock subscription (use_sim_time) as well: its time source raises on a
+        negative time, which would end the node's spin."""
+        for sub in self.node.subscriptions:
+            if sub.topic_name == "/clock" and not getattr(sub.callback, "guarded", False):
+                sub.callback = self.wrap("/clock", sub.callback)
 
     @property
     def name(self) -> str:
@@ -185,6 +193,7 @@ class InputGuard:
                 self.drop(topic, f"handler {type(exc).__name__}",
                           f"handling a message on {topic} failed, message dropped: {exc!r}\n"
                           f"{traceback.format_exc(limit=4)}", error=True)
+        callback.guarded = True
         return callback
 
     def drop(self, topic: str, reason: str, text: str, error: bool = False) -> None:
@@ -236,6 +245,25 @@ class InputGuard:
         self.accepted.clear()
         self.dropped.clear()
         self._reported = {}
+
+
+def guard_sim_clock(node) -> None:
+    """For a node without an InputGuard (the recorder): drop an invalid /clock before rclpy's time source, which
+    raises on a negative time and would end the node's spin."""
+    from ..record.messages import validate_clock
+
+    for sub in node.subscriptions:
+        if sub.topic_name == "/clock" and not getattr(sub.callback, "guarded", False):
+            def callback(msg, handler=sub.callback) -> None:
+                try:
+                    validate_clock(msg)
+                except MalformedMessage as exc:
+                    node.get_logger().warning(f"dropped a malformed message on /clock: {exc}",
+                                              throttle_duration_sec=5.0)
+                    return
+                handler(msg)
+            callback.guarded = True
+            sub.callback = callback
 
 
 def qos_yaml_entries(infos) -> list[dict]:

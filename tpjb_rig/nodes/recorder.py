@@ -14,6 +14,7 @@ from rclpy.node import Node
 
 from ..record.mcap_writer import Rosbag2McapWriter
 from .common import RECORD_QOS, TOPICS, declare_string, msg_class, qos_yaml_entries, run_node, type_hash_text
+from .common import guard_sim_clock  # issue 8.4: a malformed /clock must not end the node
 
 REPORT_PREFIX = "TPJB_RECORDER_REPORT "
 
@@ -23,6 +24,7 @@ class RecorderNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__("rig_recorder", **node_kwargs)
+        guard_sim_clock(self)
         self.path = declare_string(self, "path", "rig.mcap", "MCAP file to write")
         topics = declare_string(self, "topics", ",".join(TOPICS), "comma-separated topics ('' = all rig topics)")
         self.report_path = declare_string(self, "report_path", "", "JSON file for the final counts ('' = stdout)")

@@ -16,9 +16,11 @@ Parameters (read at start):
                       (e.g. a stale server) is replaced by the next free one, announced in the viewer line
   server_memory_limit web: what the served viewer keeps for (late) browsers, oldest data dropped first ("512MiB")
 Thinning and memory (each chunk in an .rrd costs ~1 kB of RAM until the file closes, so few large chunks):
-  timebase_interval   sim s of probe samples sent as one chunk per timebase entity (0.5; 0 = every block)
+  timebase_interval   sim s of probe samples sent as one chunk per timebase entity (1.0; 0 = every block)
   timebase_decimation keep every k-th probe sample on the timebase (1 = all; orbits always use all samples)
-  flush_interval      wall s between the rerun batcher's flushes (1.0): the live view lags by up to this
+  flush_interval      wall s between the rerun batcher's flushes to a live viewer (0.5): its lag
+  file_flush_interval wall s between the batcher's flushes to the .rrd (5.0)
+  orbit_interval, cascade_interval, cascade_rows (above) thin the orbits and the cascade, the bulk of the .rrd
   config              rig YAML: the bearing clearance circle C_b is drawn around the journal orbits ("" = none)
   orbit_revolutions   revolutions drawn in each orbit (4)
   orbit_interval      sim seconds between orbit redraws (0.02)
@@ -62,7 +64,9 @@ class RerunBridgeNode(Node):
         config = declare_string(self, "config", "", "rig YAML (for the bearing clearance circle)")
         memory_limit = declare_string(self, "server_memory_limit", "512MiB",
                                       "web: memory the served viewer keeps for browsers (oldest dropped first)")
-        flush_interval = declare_float(self, "flush_interval", 1.0, 0.05, 10.0, "wall s between rerun flushes")
+        flush_interval = declare_float(self, "flush_interval", 0.5, 0.05, 10.0, "wall s between flushes to a viewer")
+        file_flush_interval = declare_float(self, "file_flush_interval", 5.0, 0.05, 60.0,
+                                            "wall s between flushes to the .rrd")
         options = dict(
             orbit_revolutions=declare_float(self, "orbit_revolutions", 4.0, 0.5, 100.0, "revolutions per orbit"),
             orbit_interval=declare_float(self, "orbit_interval", 0.02, 0.0, 10.0, "sim s between orbit redraws"),
@@ -72,7 +76,7 @@ class RerunBridgeNode(Node):
             cascade_interval=declare_float(self, "cascade_interval", 0.2, 0.0, 60.0, "sim s between cascade redraws"),
             cascade_max_order=declare_float(self, "cascade_max_order", 3.0, 0.5, 50.0,
                                             "cascade x range: +-this order of running speed"),
-            timebase_interval=declare_float(self, "timebase_interval", 0.5, 0.0, 10.0,
+            timebase_interval=declare_float(self, "timebase_interval", 1.0, 0.0, 10.0,
                                             "sim s of probe samples per timebase chunk"),
             timebase_decimation=declare_int(self, "timebase_decimation", 1, 1, 1000,
                                             "keep every k-th probe sample on the timebase"),
@@ -86,7 +90,8 @@ class RerunBridgeNode(Node):
             warnings.simplefilter("always")
             self.rec, self.sink, self.viewer_proc, desc = open_sinks(
                 viewer, rrd_path=rrd_path or None, grpc_port=grpc_port, web_port=web_port,
-                flush_interval=flush_interval, server_memory_limit=memory_limit)
+                flush_interval=flush_interval, file_flush_interval=file_flush_interval,
+                server_memory_limit=memory_limit)
         for w in caught:
             self.get_logger().warning(str(w.message))
         # The native viewer is the user's window: it stays open after the run; a web server is ours to stop.

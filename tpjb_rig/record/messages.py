@@ -57,6 +57,11 @@ def clock_msg(t: float):
     return msg_class("rosgraph_msgs/msg/Clock")(clock=time_msg(t))
 
 
+def validate_clock(msg):
+    """A /clock: a valid time (rclpy's own time source raises on a negative one and would kill the node)."""
+    return Checked(check_stamp("Clock", msg.clock, "clock"))
+
+
 # ------------------------------------------------------------------------------------- validation
 # Sensible sizes and ranges of incoming messages (a message outside them is dropped, not processed).
 MAX_BLOCK_SAMPLES = 100_000        # per ProbeBlock array (the simulator's block_size is at most 10 000)
@@ -527,6 +532,7 @@ def validate_diagnostics(msg) -> Checked:
 
 # type -> validator (validate_bearing_state also takes the bearing its topic carries)
 VALIDATORS = {
+    "rosgraph_msgs/msg/Clock": validate_clock,
     "tpjb_rig_msgs/msg/ProbeBlock": validate_probe_block,
     "tpjb_rig_msgs/msg/Keyphasor": validate_keyphasor,
     "tpjb_rig_msgs/msg/BearingState": validate_bearing_state,
@@ -536,4 +542,5 @@ VALIDATORS = {
     "tpjb_rig_msgs/msg/RubStatus": validate_rub_status,
     "diagnostic_msgs/msg/DiagnosticArray": validate_diagnostics,
 }
-REPEATABLE_STAMPS = ("diagnostic_msgs/msg/DiagnosticArray",)   # several nodes' statuses may share a stamp
+# several nodes' statuses may share a stamp; /clock may repeat a time
+REPEATABLE_STAMPS = ("diagnostic_msgs/msg/DiagnosticArray", "rosgraph_msgs/msg/Clock")

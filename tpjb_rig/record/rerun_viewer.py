@@ -233,13 +233,14 @@ def close_recording(rec, viewer_timeout: float = FLUSH_TIMEOUT_S) -> bool:
 
 def open_sinks(viewer: str, *, rrd_path: str | None = None, grpc_port: int = 9876, web_port: int = 9090,
                recording_id: str | None = None, flush_interval: float | None = None,
-               server_memory_limit: str = "1GiB"):
+               file_flush_interval: float | None = None, server_memory_limit: str = "1GiB"):
     """A recording stream with the sinks for `viewer` (web|native|rrd|none|auto) and the rig blueprint.
 
     Returns (stream or None, the sink actually used, the viewer child process or None, a line for the user).
     auto = native with a display, else rrd; native without a display falls back to rrd with a warning;
     none = no stream at all (unless rrd_path is given: then it is rrd). rrd_path with web/native also saves
-    the stream to that file.
+    the stream to that file, through its own stream (a TeeRecording; finish it with `close_recording`).
+    flush_interval / file_flush_interval: wall s between the batcher's flushes to the viewer / to the file.
     """
     if viewer == "auto":
         viewer = "native" if has_display() else "rrd"
@@ -260,7 +261,8 @@ def open_sinks(viewer: str, *, rrd_path: str | None = None, grpc_port: int = 987
     recording_id = recording_id or str(uuid.uuid4())
     file_rec = None
     if rrd_path:
-        file_rec = new_recording(recording_id, flush_interval)
+        # nobody watches the file live: it is flushed less often (each flush = one chunk per entity in its index)
+        file_rec = new_recording(recording_id, file_flush_interval or flush_interval)
         file_rec.set_sinks(rr.FileSink(str(rrd_path)), default_blueprint=make_blueprint())
     if viewer == "rrd":
         return file_rec, "rrd", None, f"saving {rrd_path} (open it with: rerun {rrd_path})"
