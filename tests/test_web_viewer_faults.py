@@ -109,7 +109,7 @@ def test_a_viewer_that_stops_reading_never_stalls_the_rrd(tmp_path):
             tee.send_columns("/timebase/disk/x", indexes=[rr.TimeColumn("sim_time", duration=t)],
                              columns=rr.Scalars.columns(scalars=np.random.default_rng(i).normal(size=1000)))
         start = time.monotonic()
-        rerun_viewer.close_recording(tee, viewer_timeout=2.0)
+        assert rerun_viewer.close_recording(tee, viewer_timeout=2.0) is False   # the viewer got not everything
         assert time.monotonic() - start < 10.0
     finally:
         hole.close()
@@ -198,6 +198,7 @@ def test_a_frozen_web_viewer_does_not_fail_the_bridge_and_the_rrd_verifies(tmp_p
         assert proc.returncode == 0, out[-3000:]
         assert time.monotonic() - start < 30.0
         assert "logged" in out and "probes" in out
+        assert "the viewer did not take the last data" in out and "the .rrd is complete" in out
         assert not server.is_running() or server.status() == psutil.STATUS_ZOMBIE
     finally:
         if proc.poll() is None:

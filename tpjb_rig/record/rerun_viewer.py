@@ -221,14 +221,20 @@ def close_recording(rec, viewer_timeout: float = FLUSH_TIMEOUT_S) -> bool:
     if viewer_rec is None:
         return True
 
+    delivered = []
+
     def finish() -> None:
-        viewer_rec.flush(timeout_sec=viewer_timeout)
+        try:
+            viewer_rec.flush(timeout_sec=viewer_timeout)
+            delivered.append(True)
+        except RuntimeError:          # "Flush timed out - not all log messages were sent"
+            pass
         viewer_rec.disconnect()
 
     worker = threading.Thread(target=finish, name="rerun-viewer-flush", daemon=True)
     worker.start()
     worker.join(viewer_timeout + 1.0)
-    return not worker.is_alive()
+    return bool(delivered) and not worker.is_alive()
 
 
 def open_sinks(viewer: str, *, rrd_path: str | None = None, grpc_port: int = 9876, web_port: int = 9090,
