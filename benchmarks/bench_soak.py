@@ -1,7 +1,7 @@
 """Soak benchmark: a long linear run at real time; RSS of every node process sampled, slope (MB/min) fitted per node.
 
 Usage: .venv/bin/python benchmarks/bench_soak.py --minutes 10 --json [--viewer rrd|web|none] [--interval S]
-           [--keep DIR] [-- extra `tpjb-rig run` args, e.g. -p rerun_bridge.timebase_decimation=...]
+           [--keep DIR] [-- more `tpjb-rig run` args, e.g. --nodes simulator,recorder]
 Nodes are the launcher's children whose command line holds `tpjb_rig.nodes.<name>`; a rerun server started by
 the bridge is reported as `rerun_server`. The slope is a least-squares line over the samples after --warmup s.
 """

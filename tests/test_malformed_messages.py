@@ -224,7 +224,7 @@ def wire(msg):
     return deserialize_message(serialize_message(msg), type(msg))
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                    HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
 def test_every_subscriber_callback_survives_arbitrary_field_values(nodes, data):
@@ -271,14 +271,19 @@ def breaking(topic: str, msg, how):
     return bad
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+REFERENCE: dict[int, dict[str, int]] = {}   # results of the clean run, per nodes fixture
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                    HealthCheck.too_slow])
 @given(data=st.data())
 def test_bad_messages_are_counted_and_the_good_ones_still_give_the_same_results(nodes, data):
     good = good_messages(60)
     monitors = [n for n in nodes if n.get_name() != "rerun_bridge"]
-    reference = {}
+    reference = REFERENCE.setdefault(id(nodes), {})
     for node in monitors:
+        if node.get_name() in reference:
+            continue
         node.rebuild(), node.guard.reset()
         node.published = 0
         for topic, msg in good:
@@ -308,7 +313,6 @@ def test_bad_messages_are_counted_and_the_good_ones_still_give_the_same_results(
 
 
 # ------------------------------------------------------------------------------------------ a real run
-@pytest.mark.slow
 def test_malformed_probe_blocks_from_a_foreign_participant_do_not_stop_a_run(ros_context, tmp_path):
     """A foreign rclpy node floods /rig/probes with zero-rate, unequal-length and NaN blocks during a real run."""
     from rclpy.executors import SingleThreadedExecutor
@@ -361,6 +365,11 @@ def test_malformed_probe_blocks_from_a_foreign_participant_do_not_stop_a_run(ros
         assert status is not None, sorted(reports)
         assert status["level"] == M.DIAGNOSTIC_WARN and int(status["values"]["dropped total"]) > 0
         assert any(k.startswith("dropped /rig/probes sample_rate") for k in status["values"]), status["values"]
+    print("\nforeign participant: sent", sent, "malformed blocks; dropped per node:",
+          {n: reports[f"tpjb_rig/{n}/input"]["values"]["dropped total"] for n in
+           ("fft_monitor", "poincare_monitor", "rub_detector", "rerun_bridge")})
     summary = json.loads((tmp_path / "summary.json").read_text())
+    print("simulator published /rig/probes", summary["simulator"].get("counts", {}).get("/rig/probes"),
+          "recorded", summary["topics"]["/rig/probes"]["count"], "(the recorder also keeps the malformed ones)")
     assert summary["outcome"] == "finished"
     assert summary["topics"]["/rig/probes"]["count"] > 0

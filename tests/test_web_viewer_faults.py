@@ -154,7 +154,9 @@ def test_kill_9_of_the_bridge_takes_its_rerun_server_along(tmp_path):
         assert len(servers) == 1
         proc.kill()                                   # SIGKILL: no handler of ours runs
         proc.wait(10)
+        t0 = time.monotonic()
         gone, alive = psutil.wait_procs(servers, timeout=10)
+        print(f"\nrerun server gone {time.monotonic() - t0:.2f} s after kill -9 of the bridge")
         assert not alive, f"rerun server {alive[0].pid} orphaned after kill -9 of the bridge"
     finally:
         if proc.poll() is None:
@@ -196,6 +198,7 @@ def test_a_frozen_web_viewer_does_not_fail_the_bridge_and_the_rrd_verifies(tmp_p
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
         assert proc.returncode == 0, out[-3000:]
+        print(f"\nbridge with a SIGSTOPped viewer: exit {proc.returncode} {time.monotonic() - start:.1f} s after SIGINT")
         assert time.monotonic() - start < 30.0
         assert "logged" in out and "probes" in out
         assert "the viewer did not take the last data" in out and "the .rrd is complete" in out
