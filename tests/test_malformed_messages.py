@@ -373,3 +373,5 @@ def test_malformed_probe_blocks_from_a_foreign_participant_do_not_stop_a_run(ros
           "recorded", summary["topics"]["/rig/probes"]["count"], "(the recorder also keeps the malformed ones)")
     assert summary["outcome"] == "finished"
     assert summary["topics"]["/rig/probes"]["count"] > 0
+    for topic in ("/monitor/spectrum", "/monitor/poincare", "/monitor/rub"):   # the good blocks still analysed
+        assert summary["topics"].get(topic, {}).get("count", 0) > 0, topic

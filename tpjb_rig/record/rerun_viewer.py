@@ -162,6 +162,7 @@ def stop_process(proc: subprocess.Popen | None, timeout: float = 5.0) -> None:
     if proc is None or proc.poll() is not None:
         return
     proc.terminate()
+    proc.send_signal(signal.SIGCONT)   # a stopped (frozen) process acts on SIGTERM only once continued
     try:
         proc.wait(timeout)
     except subprocess.TimeoutExpired:
