@@ -375,3 +375,11 @@ def test_malformed_probe_blocks_from_a_foreign_participant_do_not_stop_a_run(ros
     assert summary["topics"]["/rig/probes"]["count"] > 0
     for topic in ("/monitor/spectrum", "/monitor/poincare", "/monitor/rub"):   # the good blocks still analysed
         assert summary["topics"].get(topic, {}).get("count", 0) > 0, topic
+    # the recording holds the malformed blocks too: `tpjb-rig view` skips them and writes a valid .rrd
+    from .ros_support import rerun_bin, run_cli
+
+    view = run_cli(["view", str(mcap), "--out", str(tmp_path / "view.rrd")], domain)
+    assert view.returncode == 0 and "malformed (skipped)" in view.stdout, view.stdout + view.stderr
+    import subprocess
+    assert subprocess.run([rerun_bin(), "rrd", "verify", str(tmp_path / "view.rrd")], capture_output=True,
+                          timeout=120).returncode == 0

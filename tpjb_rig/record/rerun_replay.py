@@ -12,16 +12,40 @@ from .rerun_blueprint import make_blueprint
 from .rerun_viewer import new_recording
 from .rig_logger import RigLogger
 
+from ..errors import MalformedMessage  # noqa: E402,I001 (kept apart: issue 8.4, replay skips malformed messages)
+from .messages import VALIDATORS, StampOrder, validate_bearing_state  # noqa: E402,I001
+
 
 def log_mcap(rec: rr.RecordingStream, mcap_path: str | os.PathLike, *, clearance: float | None = None,
              **logger_options) -> dict[str, int]:
     """Replay a rig MCAP through RigLogger; returns the number of messages handled per kind."""
     logger = RigLogger(rec, clearance=clearance, **logger_options)
     handlers = logger.handlers()
+    order, dropped = StampOrder(), 0
     for topic, _log_ns, msg in iter_messages(mcap_path, handlers):
+        # a recording holds what was on the wire, malformed messages included: skip them as the bridge did
+        try:
+            t, stream = replay_validator(topic)(msg)
+            order.check(topic, (topic, stream), t, topic != "/diagnostics")
+        except (MalformedMessage, ValueError, TypeError, AttributeError, OverflowError):
+            dropped += 1
+            continue
         handlers[topic](msg)
     logger.flush()
-    return logger.counts
+    return {**logger.counts, **({"malformed (skipped)": dropped} if dropped else {})}
+
+
+def replay_validator(topic: str):
+    """The validator of a rig topic (by its type; a truth topic's bearing is the topic's last letter)."""
+    if topic.startswith("/truth/bearing/"):
+        return lambda msg: validate_bearing_state(msg, topic.rsplit("/", 1)[1])
+    return VALIDATORS[TOPIC_TYPES[topic]]
+
+
+TOPIC_TYPES = {"/rig/probes": "tpjb_rig_msgs/msg/ProbeBlock", "/rig/keyphasor": "tpjb_rig_msgs/msg/Keyphasor",
+               "/rig/status": "tpjb_rig_msgs/msg/RigStatus", "/monitor/spectrum": "tpjb_rig_msgs/msg/Spectrum",
+               "/monitor/poincare": "tpjb_rig_msgs/msg/PoincareSet", "/monitor/rub": "tpjb_rig_msgs/msg/RubStatus",
+               "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}   # record/ has no rclpy: no nodes.common
 
 
 def mcap_to_rrd(mcap_path: str | os.PathLike, out: str | os.PathLike, clearance: float | None = None) -> dict[str, int]:
