@@ -16,8 +16,8 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
                        qos_profile_sensor_data)
 
 from ..errors import MalformedMessage
-from ..record.messages import (DIAGNOSTIC_OK, DIAGNOSTIC_WARN, REPEATABLE_STAMPS, VALIDATORS, StampOrder,
-                               diagnostics_msg, msg_class, seconds, time_msg)  # noqa: F401 (the nodes' wiring)
+from ..record.messages import (DIAGNOSTIC_OK, DIAGNOSTIC_WARN, StampOrder, diagnostics_msg, msg_class, seconds,
+                               strict_order, time_msg, validator_of)  # noqa: F401 (the nodes' wiring)
 from .env import ensure_ament_prefix
 
 ensure_ament_prefix()
@@ -117,7 +117,7 @@ class QosGuard:
 def validator_for(topic: str):
     """The validator of a rig topic's messages (a truth topic's BearingState must name that topic's bearing)."""
     type_name = TOPICS[topic][0]
-    check = VALIDATORS[type_name]
+    check = validator_of(type_name)
     if topic.startswith("/truth/bearing/"):
         bearing = topic.rsplit("/", 1)[1]
         return lambda msg: check(msg, bearing)
@@ -168,7 +168,7 @@ class InputGuard:
             raise MalformedMessage(type_name.rsplit("/", 1)[1], "header.stamp",
                                    f"{t:.9g} s is more than {self.future_s:g} s ahead of the clock ({now:.9g} s)",
                                    "ahead-of-clock")
-        self.order.check(type_name.rsplit("/", 1)[1], (topic, stream), t, type_name not in REPEATABLE_STAMPS)
+        self.order.check(type_name.rsplit("/", 1)[1], (topic, stream), t, strict_order(type_name))
 
     def wrap(self, topic: str, handler, validate=None):
         """The subscription callback: validate, then handle; a bad message is dropped and counted."""

@@ -530,6 +530,22 @@ def validate_diagnostics(msg) -> Checked:
     return Checked(t, ",".join(names))
 
 
+def validate_generic(msg) -> Checked:
+    """A message type without its own validator: only its header stamp (if any) is checked (0 s without one)."""
+    header = getattr(msg, "header", None)
+    return Checked(check_stamp(type(msg).__name__, header.stamp) if header is not None else 0.0)
+
+
+def validator_of(type_name: str):
+    """The validator of a type "pkg/msg/Type" (validate_generic for a type without its own)."""
+    return VALIDATORS.get(type_name, validate_generic)
+
+
+def strict_order(type_name: str) -> bool:
+    """Whether stamps of this type must strictly increase per stream (only types with their own validator)."""
+    return type_name in VALIDATORS and type_name not in REPEATABLE_STAMPS
+
+
 # type -> validator (validate_bearing_state also takes the bearing its topic carries)
 VALIDATORS = {
     "rosgraph_msgs/msg/Clock": validate_clock,

@@ -13,7 +13,7 @@ from .rerun_viewer import new_recording
 from .rig_logger import RigLogger
 
 from ..errors import MalformedMessage  # noqa: E402,I001 (kept apart: issue 8.4, replay skips malformed messages)
-from .messages import VALIDATORS, StampOrder, validate_bearing_state  # noqa: E402,I001
+from .messages import StampOrder, strict_order, validate_bearing_state, validator_of  # noqa: E402,I001
 
 
 def log_mcap(rec: rr.RecordingStream, mcap_path: str | os.PathLike, *, clearance: float | None = None,
@@ -26,7 +26,7 @@ def log_mcap(rec: rr.RecordingStream, mcap_path: str | os.PathLike, *, clearance
         # a recording holds what was on the wire, malformed messages included: skip them as the bridge did
         try:
             t, stream = replay_validator(topic)(msg)
-            order.check(topic, (topic, stream), t, topic != "/diagnostics")
+            order.check(topic, (topic, stream), t, strict_order(TOPIC_TYPES.get(topic, "")))
         except (MalformedMessage, ValueError, TypeError, AttributeError, OverflowError):
             dropped += 1
             continue
@@ -39,7 +39,7 @@ def replay_validator(topic: str):
     """The validator of a rig topic (by its type; a truth topic's bearing is the topic's last letter)."""
     if topic.startswith("/truth/bearing/"):
         return lambda msg: validate_bearing_state(msg, topic.rsplit("/", 1)[1])
-    return VALIDATORS[TOPIC_TYPES[topic]]
+    return validator_of(TOPIC_TYPES.get(topic, ""))
 
 
 TOPIC_TYPES = {"/rig/probes": "tpjb_rig_msgs/msg/ProbeBlock", "/rig/keyphasor": "tpjb_rig_msgs/msg/Keyphasor",
