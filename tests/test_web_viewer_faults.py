@@ -198,7 +198,8 @@ def test_a_frozen_web_viewer_does_not_fail_the_bridge_and_the_rrd_verifies(tmp_p
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
         assert proc.returncode == 0, out[-3000:]
-        print(f"\nbridge with a SIGSTOPped viewer: exit {proc.returncode} {time.monotonic() - start:.1f} s after SIGINT")
+        print(f"\nbridge with a SIGSTOPped viewer: exit {proc.returncode}, {time.monotonic() - start:.1f} s "
+              "after SIGINT")
         assert time.monotonic() - start < 30.0
         assert "logged" in out and "probes" in out
         assert "the viewer did not take the last data" in out and "the .rrd is complete" in out
