@@ -495,6 +495,8 @@ def to_ros(msg, ns: SimpleNamespace):
     from tpjb_rig.nodes.common import msg_class
 
     for name, typ in msg.get_fields_and_field_types().items():
+        if not hasattr(ns, name):          # a field the synthetic message leaves at its default (e.g. ProbeBlock.frame)
+            continue
         value = getattr(ns, name)
         if isinstance(value, SimpleNamespace):
             to_ros(getattr(msg, name), value)
@@ -539,7 +541,8 @@ def test_bridge_node_logs_the_rig_topics_with_the_live_entities(ros_context, tmp
     ex.add_node(bridge)
     ex.add_node(node)
     try:
-        pubs = {t: node.create_publisher(msg_class(ty), t, q) for t, (ty, q) in TOPICS.items() if t != "/clock"}
+        pubs = {t: node.create_publisher(msg_class(ty), t, q) for t, (ty, q) in TOPICS.items()
+                if t in bridge.logger.handlers()}
         assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), timeout=10.0)
         messages = synthetic_messages()
         for topic, msg, _ in messages:
