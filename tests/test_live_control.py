@@ -61,3 +61,20 @@ def test_no_rig_on_the_domain_is_a_clear_error():
     domain = next_domain_id()
     r = run_cli(["param", "get", "speed_rpm", "--domain-id", str(domain), "--timeout", "2"], domain, timeout=60)
     assert r.returncode == 2 and f"domain {domain}" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_event_reaches_the_scenario_runner_and_shows_in_the_labels(rig):
+    cli_ok(["event", "{unbalance: {set: 0.05, phase_deg: 30}}"], rig)
+    deadline = time.monotonic() + 30
+    seen = None
+    while time.monotonic() < deadline:
+        labels = [json.loads(line) for line in cli_ok(["topic", "echo", "/truth/labels", "--count", "2"], rig).splitlines()]
+        seen = labels[-1]["unbalance"]
+        if abs(seen - 0.05) < 1e-12:
+            break
+    assert abs(seen - 0.05) < 1e-12 and abs(labels[-1]["unbalance_phase_deg"] - 30.0) < 1e-9
+
+
+def test_an_invalid_event_is_refused_naming_the_key(rig):
+    r = run_cli(["event", "{unbalance: {set: -1}}", "--domain-id", str(rig)], rig, timeout=60)
+    assert r.returncode == 2 and "event.unbalance.set" in r.stderr

@@ -234,3 +234,23 @@ def test_reliable_subscriber_of_a_best_effort_publisher_reports_incompatible_qos
         pub_node.destroy_node()
         sub_node.destroy_node()
         ctx.try_shutdown()
+
+
+def test_latency_sample_stays_bounded_and_keeps_the_true_maximum():
+    """A long run's latency record is a fixed-size reservoir (flat memory); max and count are exact."""
+    import types
+
+    import numpy as np
+
+    from tpjb_rig.nodes import recorder
+
+    rec = types.SimpleNamespace(latency_ns=np.empty(recorder.LATENCY_RESERVOIR, dtype=np.int64), latency_seen=0,
+                                latency_max_ns=0, _reservoir_rng=np.random.default_rng(0))
+    n = 3 * recorder.LATENCY_RESERVOIR
+    values = np.random.default_rng(1).integers(1, 10**7, n)
+    for v in values:
+        recorder.RecorderNode.keep_latency(rec, int(v))
+    assert rec.latency_seen == n and rec.latency_max_ns == values.max()
+    assert rec.latency_ns.size == recorder.LATENCY_RESERVOIR
+    # a uniform sample of all values: its median is the population's within 2 %
+    assert abs(np.median(rec.latency_ns) - np.median(values)) / np.median(values) < 0.02

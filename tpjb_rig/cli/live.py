@@ -11,6 +11,7 @@ def _domain(p) -> None:
 
 def add_parsers(sub) -> None:
     """The live-control subcommands."""
+    add_event_parser(sub)
     p = sub.add_parser("param", help="get or set a parameter of a running rig node (default: the simulator)")
     sp = p.add_subparsers(dest="action", required=True)
     q = sp.add_parser("list")
@@ -45,6 +46,28 @@ def add_parsers(sub) -> None:
     q.add_argument("topic")
     q.add_argument("--window", type=float, default=3.0, metavar="S", help="wall seconds to count over")
     q.set_defaults(handler=run_topic)
+
+
+def add_event_parser(sub) -> None:
+    """`tpjb-rig event`: inject a scenario event into a running rig now (applied at the next block)."""
+    p = sub.add_parser("event", help="inject a scenario event (speed, unbalance, fault inject/remove) into a running rig")
+    _domain(p)
+    p.add_argument("event", metavar="YAML",
+                   help="one event as in a scenario file, e.g. '{inject: {fault: side_load, bearing: L, "
+                        "severity: 5000}}' or '{speed: {profile: ramp, rpm: 8000, rate_rpm_per_s: 500}}'")
+    p.set_defaults(handler=run_event)
+
+
+def run_event(args) -> int:
+    """Validate the event here (same rules as a scenario file), then hand it to the simulator's event parameter."""
+    from ..nodes.client import RigClient
+    from ..nodes.simulator import parse_live_event
+    _check(args)
+    parse_live_event(args.event)                  # ConfigError names the key and the allowed range
+    with RigClient(args.domain_id, args.timeout) as rig:
+        rig.set_parameter("event", args.event)
+    print(f"event sent to rig_simulator: {args.event} (applied at the next block boundary; see /truth/labels)")
+    return 0
 
 
 def _check(args) -> None:

@@ -37,6 +37,9 @@ def run_metadata(spec: str) -> dict[str, dict[str, str]]:
     return out
 
 
+LATENCY_RESERVOIR = 100_000   # latency samples kept for the report's percentiles
+
+
 class RecorderNode(Node):
     """One raw subscription per topic; the channel is registered with its publishers' QoS on the first message."""
 
@@ -51,7 +54,10 @@ class RecorderNode(Node):
                                                              "records tpjb_rig.NAME (the run's config, scenario)")
         self.writer.metadata.update(run_metadata(metadata))
         make_reserve(self.writer.path)     # freed on a full disk: room for the summary, the JSON reports, the logs
-        self.latency_ns: list[int] = []
+        # latency sample of bounded size (a reservoir: every message equally likely kept), so a long run stays flat
+        self.latency_ns = np.empty(LATENCY_RESERVOIR, dtype=np.int64)
+        self.latency_seen, self.latency_max_ns = 0, 0
+        self._reservoir_rng = np.random.default_rng(0)
         self.errors: list[str] = []
         self.storage_error = ""
         self.lost_chunk: dict | None = None     # the chunk a failed write could not write (messages, log times)
@@ -80,7 +86,7 @@ class RecorderNode(Node):
             self.storage_failed(exc)
             return
         if sent > 0 and received >= sent:
-            self.latency_ns.append(received - sent)
+            self.keep_latency(received - sent)
 
     def on_flush_timer(self) -> None:
         """Write the open chunk once it is MAX_CHUNK_WALL_S old (bounds the loss in wall time too)."""
@@ -110,6 +116,16 @@ class RecorderNode(Node):
         except OSError:
             pass
 
+    def keep_latency(self, d: int) -> None:
+        """Reservoir sampling (Vitter's algorithm R) of the source -> receive latency; the maximum exactly."""
+        self.latency_max_ns = max(self.latency_max_ns, int(d))
+        k = self.latency_seen
+        if k >= LATENCY_RESERVOIR:
+            k = int(self._reservoir_rng.integers(0, self.latency_seen + 1))
+        if k < LATENCY_RESERVOIR:
+            self.latency_ns[k] = d
+        self.latency_seen += 1
+
     def register(self, topic: str) -> None:
         """Channel with the offered QoS and type hash of the publishers seen now; flag a type mismatch."""
         infos = self.get_publishers_info_by_topic(topic)
@@ -123,9 +139,10 @@ class RecorderNode(Node):
 
     def report(self) -> dict:
         """Messages written per topic and the DDS latency (source -> receive, wall clock)."""
-        lat = np.asarray(self.latency_ns, dtype=float) * 1e-6
+        lat = self.latency_ns[:min(self.latency_seen, LATENCY_RESERVOIR)].astype(float) * 1e-6
         stats = ({"mean_ms": float(lat.mean()), "p50_ms": float(np.percentile(lat, 50)),
-                  "p99_ms": float(np.percentile(lat, 99)), "max_ms": float(lat.max())} if lat.size else {})
+                  "p99_ms": float(np.percentile(lat, 99)), "max_ms": self.latency_max_ns * 1e-6,
+                  "samples": int(self.latency_seen)} if lat.size else {})
         return {"path": str(self.path), "counts": {t: ch["count"] for t, ch in self.writer.channels.items()},
                 "latency": stats, "errors": self.errors, "storage_error": self.storage_error,
                 "finished": not self.storage_error, "chunks": self.writer.chunks_written,
