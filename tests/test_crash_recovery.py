@@ -301,7 +301,7 @@ def test_full_disk_stops_the_run_with_one_error_and_recovers_the_recording(full_
     assert sim["sim_time"] < 100                                             # the simulator was stopped
     data = check_readable(run_dir / "rig.mcap")
     n = len(data["/rig/probes"])
-    assert n == summary["recovery"]["messages"]["/rig/probes"] and n >= 500
+    assert n == summary["recovery"]["messages"]["/rig/probes"] and n >= 200      # ~3 s of measured + truth probes fill 3 MiB
     lost = rec["lost_chunk"]                                                 # the chunk the disk had no room for
     assert sum(rec["counts"].values()) - sum(len(v) for v in data.values()) == lost["messages"] > 0
     assert lost["last_s"] - lost["first_s"] < CHUNK_SPAN_NS * 1e-9            # at most 0.25 s of sim time

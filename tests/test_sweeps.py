@@ -44,6 +44,8 @@ def store_content(root) -> dict:
         rel = p.relative_to(root).as_posix()
         with h5py.File(p, "r") as f:
             for k, v in f.attrs.items():
+                if k == "spec_sha256":   # integrity tag of the whole spec (which may name a run's own log dir)
+                    continue
                 out[(rel, "", k)] = np.asarray(v).tobytes()
 
             def visit(name, obj):

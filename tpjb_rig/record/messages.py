@@ -34,6 +34,11 @@ def f64(a) -> array:
     return array("d", np.ascontiguousarray(a, dtype="<f8").tobytes())
 
 
+def f32(a) -> array:
+    """array('f') of a numpy array (float32[] fields: measured volts and probe geometry)."""
+    return array("f", np.ascontiguousarray(a, dtype="<f4").tobytes())
+
+
 def as_f64(values) -> np.ndarray:
     """A float64[] field (array('d') without a copy, list or ndarray) as a float64 ndarray."""
     if isinstance(values, array) and values.typecode == "d":
@@ -218,12 +223,12 @@ def measured_probe_msg(m, speed_rpm: float, revolution: int):
     msg.shaft_angle, msg.revolution = float("nan"), int(revolution)
     for j, name in enumerate(m.probe_names):
         setattr(msg, name, f64(m.um[:, j] * 1e-6))
-        setattr(msg, f"{name}_volts", f64(m.volts[:, j]))
+        setattr(msg, f"{name}_volts", f32(m.volts[:, j]))
     msg.frame = "probe"
     msg.probe_names = list(m.probe_names)
-    msg.probe_angle_deg = f64(np.degrees(m.probe_angle))
-    msg.sensitivity_v_per_m = f64(m.sensitivity)
-    msg.gap_voltage = f64(m.gap_voltage)
+    msg.probe_angle_deg = f32(np.degrees(m.probe_angle))
+    msg.sensitivity_v_per_m = f32(m.sensitivity)
+    msg.gap_voltage = f32(m.gap_voltage)
     msg.over_range = array("I", np.asarray(m.over_range.sum(axis=0), dtype="<u4").tobytes())
     return msg
 
