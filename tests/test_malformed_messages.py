@@ -167,6 +167,8 @@ def value_strategy(type_name: str, msg_field):
             return st.one_of(st.lists(FLOATS, max_size=40).map(lambda v: array("d", v)),
                              st.integers(0, 300).map(lambda n: array("d", np.random.default_rng(n).normal(0, 1e-5, n))),
                              st.just(array("d", bytes(8 * (M.MAX_BLOCK_SAMPLES + 1)))))
+        if inner == "float":
+            return st.lists(st.floats(width=32), max_size=40).map(lambda v: array("f", v))
         if inner in ("uint64", "uint32", "int32"):
             return st.lists(int_strategy(inner), max_size=20).map(lambda v: array({"uint64": "Q", "uint32": "I",
                                                                                   "int32": "i"}[inner], v))

@@ -8,6 +8,8 @@ from __future__ import annotations
 import time
 from collections import deque
 
+import numpy as np
+
 from ..errors import TpjbRigError
 from ..record.messages import msg_class, seconds
 
@@ -161,10 +163,15 @@ class RigClient:
         if n < 2:
             raise RigUnreachable(f"{topic}: {n} messages in {window_s:g} s")
         wall = arrivals[-1][0] - arrivals[0][0]
-        stamps = [s for _, s in arrivals if s is not None]
-        sim = (stamps[-1] - stamps[0]) if len(stamps) >= 2 else float("nan")
+        stamps = np.sort([s for _, s in arrivals if s is not None])
+        # per second of sim time from the typical stamp spacing: a message this client missed does not lower it
+        steps = np.diff(stamps)
+        steps = steps[steps > 0]
+        sim_rate = 1.0 / float(np.median(steps)) if len(steps) else float("nan")
+        span = stamps[-1] - stamps[0] if len(stamps) >= 2 else 0.0
+        missed = int(round(span * sim_rate)) + 1 - len(stamps) if span > 0 else 0
         return {"topic": topic, "messages": n, "rate_hz_wall": (n - 1) / wall if wall > 0 else float("nan"),
-                "rate_hz_sim": (n - 1) / sim if sim and sim > 0 else float("nan")}
+                "rate_hz_sim": sim_rate, "missed_by_this_client": max(missed, 0)}
 
 
 def _snake(srv: str) -> str:
