@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
-from .common import add_common
+from .common import add_common, emit
 
 def add_parsers(sub) -> None:
     """The `periodic` and `continue` subcommands (--config/--set/--json on each)."""
@@ -87,14 +86,6 @@ def _system(args):
     return RotorBearingSystem(load_config(args.config, overrides))
 
 
-def _emit(args, payload: dict, lines: list[str]) -> None:
-    if args.json:
-        json.dump(payload, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    else:
-        print("\n".join(lines))
-
-
 # ------------------------------------------------------------------------------------------ periodic
 def cmd_periodic(args) -> int:
     """Shoot for the period-n orbit at one speed and unbalance; print its summary and Floquet multipliers."""
@@ -130,7 +121,7 @@ def cmd_periodic(args) -> int:
              "  orbit pk-pk [um]: " + ", ".join(f"{k} {v:.2f}" for k, v in out["orbit_pk_pk_um"].items()),
              "  1X amplitude [um]: " + ", ".join(f"{k} {v:.2f}" for k, v in out["amplitude_1x_um"].items()),
              "  largest multipliers: " + ", ".join(f"{m:.4f}" for m in fl.multipliers[:6])]
-    _emit(args, out, lines)
+    emit(args, out, lines)
     return 0
 
 
@@ -187,7 +178,7 @@ def cmd_continue(args) -> int:
         for f in b["bifurcations"]:
             lines.append(f"    {f['kind']} at {f['parameter']:.6g} (multiplier {f['multiplier'][0]:+.4f}"
                          f"{f['multiplier'][1]:+.4f}i)")
-    _emit(args, summary, lines)
+    emit(args, summary, lines)
     return 0
 
 
