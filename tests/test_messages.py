@@ -156,3 +156,25 @@ def test_measured_probe_block_round_trip_turns_probe_axes_back_to_global_xy():
             # runout and the ADC step are in the measurement: within a few ADC steps plus the runout amplitude
             assert np.max(np.abs(cols[f"{c}_{ax}"] - truth)) < 2e-6 + 2 * np.abs(runout).max()
         assert set(m.probe_volts(msg)) == set(meas.probe_names)
+
+
+def test_labels_and_housing_validators_accept_the_encoders_output_and_name_a_bad_field():
+    from tpjb_rig.errors import MalformedMessage
+    from tpjb_rig.model.scenario import BlockLabels
+    from tpjb_rig.model.params import load_config
+    from tpjb_rig.sensors import SensorChain
+
+    lab = BlockLabels("s", 3, 1.0, 1.1, "ramp", (9000.0, 9010.0), 10000.0, 0.03, 12.0,
+                      [{"name": "side_load", "bearing": "L", "severity": 500.0, "unit": "N"}], [], (True, False),
+                      (12.0, 0.0), False, 0.0)
+    msg = m.labels_msg(lab, 100, "P1")
+    m.validate_labels(msg)
+    assert m.labels_fields(msg)["faults"][0]["severity"] == 500.0
+    msg.fault_units = []
+    with pytest.raises(MalformedMessage, match="fault_units"):
+        m.validate_labels(msg)
+    hv = m.housing_msg(SensorChain.from_config(load_config(), sample_rate=10000.0).measure(sample_block()))
+    m.validate_housing(hv)
+    hv.sample_rate = 0.0
+    with pytest.raises(MalformedMessage, match="sample_rate"):
+        m.validate_housing(hv)

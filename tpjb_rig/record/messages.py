@@ -579,6 +579,44 @@ def validate_rub_status(msg) -> Checked:
     return Checked(t)
 
 
+def validate_labels(msg) -> Checked:
+    """A Labels message: one bearing/severity/unit per fault name, finite forces >= 0, known profile, JSON events."""
+    import json as _json
+    T = "Labels"
+    t = check_stamp(T, msg.header.stamp)
+    check_text(T, "speed_profile", msg.speed_profile,
+               choices=("", "hold", "ramp", "run_up", "coast_down", "trip"))
+    check_number(T, "speed_target_rpm", msg.speed_target_rpm, 0.0, MAX_SPEED_RPM)
+    check_number(T, "unbalance", msg.unbalance, 0.0, 1.0e3)
+    check_number(T, "unbalance_phase_deg", msg.unbalance_phase_deg, -720.0, 720.0)
+    check_count(T, "fault_names", msg.fault_names, MAX_PADS)
+    check_lengths(T, {"fault_names": msg.fault_names, "fault_bearings": msg.fault_bearings,
+                      "fault_severities": msg.fault_severities, "fault_units": msg.fault_units})
+    check_array(T, "fault_severities", msg.fault_severities, MAX_PADS)
+    for i, b in enumerate(msg.fault_bearings):
+        check_text(T, f"fault_bearings[{i}]", b, choices=("", "L", "R", "disk"))
+    for k in ("max_asperity_force_l", "max_asperity_force_r", "max_seal_force"):
+        check_number(T, k, getattr(msg, k), 0.0)
+    check_text(T, "regime", msg.regime, max_len=64)
+    try:
+        _json.loads(msg.events_json or "[]")
+    except ValueError:
+        raise MalformedMessage(T, "events_json", "not JSON", "inconsistent") from None
+    return Checked(t, str(msg.scenario)[:64])
+
+
+def validate_housing(msg) -> Checked:
+    """A HousingVelocity block: rate in SAMPLE_RATE_RANGE, four finite arrays of one length."""
+    T = "HousingVelocity"
+    t = check_stamp(T, msg.header.stamp)
+    check_number(T, "sample_rate", msg.sample_rate, *SAMPLE_RATE_RANGE)
+    fields = {k: getattr(msg, k) for k in ("l_x", "l_y", "r_x", "r_y")}
+    for k, v in fields.items():
+        check_array(T, k, v, MAX_BLOCK_SAMPLES, 1, 1.0e6)
+    check_lengths(T, fields)
+    return Checked(t)
+
+
 # ---------------------------------------------------------------------------------------- diagnostics
 DIAGNOSTIC_OK, DIAGNOSTIC_WARN, DIAGNOSTIC_ERROR, DIAGNOSTIC_STALE = 0, 1, 2, 3   # diagnostic_msgs levels
 
@@ -695,6 +733,8 @@ VALIDATORS = {
     "tpjb_rig_msgs/msg/PoincareSet": validate_poincare,
     "tpjb_rig_msgs/msg/RubStatus": validate_rub_status,
     "diagnostic_msgs/msg/DiagnosticArray": validate_diagnostics,
+    "tpjb_rig_msgs/msg/Labels": validate_labels,
+    "tpjb_rig_msgs/msg/HousingVelocity": validate_housing,
 }
 # several nodes' statuses may share a stamp; /clock may repeat a time
 REPEATABLE_STAMPS = ("diagnostic_msgs/msg/DiagnosticArray", "rosgraph_msgs/msg/Clock")
