@@ -118,10 +118,19 @@ class RigClient:
             raise TpjbRigError(f"{node}: {name} = {typed!r} rejected: {result.reason or 'no reason given'}")
 
     # ------------------------------------------------------------------ topics
-    def topics(self, wait: float = 2.0) -> dict[str, list[str]]:
-        """topic -> types seen on the domain (waits `wait` s for discovery)."""
-        self._spin_until(lambda: False, timeout=wait)
-        return {name: list(types) for name, types in self.node.get_topic_names_and_types()}
+    def topics(self, wait: float = 2.0, settle: float = 1.5) -> dict[str, list[str]]:
+        """topic -> types seen on the domain: discovery runs at least `wait` s and until the list has not changed
+        for `settle` s (bounded by the client's timeout), so a slow participant is not missed."""
+        start = last_change = time.monotonic()
+        seen: dict = {}
+        while True:
+            self.executor.spin_once(timeout_sec=0.05)
+            now = {name: list(types) for name, types in self.node.get_topic_names_and_types()}
+            t = time.monotonic()
+            if now != seen:
+                seen, last_change = now, t
+            if (t - start >= wait and t - last_change >= settle) or t - start >= max(self.timeout, wait):
+                return seen
 
     def _subscribe(self, topic: str, callback):
         from .common import TOPICS
