@@ -311,14 +311,7 @@ def save_scenario_result(out_blocks, scenario, runner, path: Path, cfg) -> None:
     meta = {"scenario": scenario.source, "scenario_name": scenario.name, "sample_rate": runner.sample_rate,
             "block_size": runner.block_size, "labels": [lab.to_dict() for lab in labels], "config": cfg.to_dict(),
             "units": "SI (m, m/s, rad, N, s)"}
-    if path.suffix == ".h5":
-        import h5py
-        with h5py.File(path, "w") as f:
-            for k, v in arrays.items():
-                f.create_dataset(k, data=v, compression="gzip")
-            f.attrs["meta"] = json.dumps(meta)
-    else:
-        np.savez_compressed(path, meta=json.dumps(meta), final_state=runner.stepper.state(), **arrays)
+    write_arrays(path, arrays, meta, runner.stepper.state())
 
 
 def save_result(res, path: Path, cfg) -> None:
@@ -331,6 +324,11 @@ def save_result(res, path: Path, cfg) -> None:
     meta = {"speed_rpm": res.speed_rpm, "unbalance": res.unbalance, "mean_impact_force": res.mean_impact_force,
             "transient_revolutions": res.transient_revolutions, "config": cfg.to_dict(),
             "units": "SI (m, m/s, rad, N, s)"}
+    write_arrays(path, arrays, meta, res.final_state)
+
+
+def write_arrays(path: Path, arrays: dict, meta: dict, final_state) -> None:
+    """Arrays and JSON provenance to .h5 (gzip datasets, meta attribute) or .npz (with the final state)."""
     if path.suffix == ".h5":
         import h5py
         with h5py.File(path, "w") as f:
@@ -338,4 +336,4 @@ def save_result(res, path: Path, cfg) -> None:
                 f.create_dataset(k, data=v, compression="gzip")
             f.attrs["meta"] = json.dumps(meta)
     else:
-        np.savez_compressed(path, meta=json.dumps(meta), final_state=res.final_state, **arrays)
+        np.savez_compressed(path, meta=json.dumps(meta), final_state=final_state, **arrays)
